@@ -1,0 +1,114 @@
+"""Building blocks of study configurations.
+
+Every configuration model derives from :class:`StrictModel` (unknown keys are
+errors). Physical quantities use the annotated types below; they accept SI
+numbers or strings with units ("22.4 kV/mm") and always hold SI floats.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any, TypeVar
+
+from pydantic import BaseModel, BeforeValidator, ConfigDict, ValidationError
+
+from ..errors import ConfigError, UnitError
+from ..units import parse_quantity
+
+
+class StrictModel(BaseModel):
+    """Base of all config models: unknown keys are rejected."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+def quantity_type(kind: str):
+    """An annotated float type that parses quantities of ``kind`` (see
+    :data:`deafem.units.DIMENSIONS`) into SI."""
+
+    def _convert(v: Any) -> Any:
+        if isinstance(v, (int, float, str)) and not isinstance(v, bool):
+            try:
+                return parse_quantity(v, kind)
+            except UnitError as exc:  # pydantic turns ValueError into a located error
+                raise ValueError(str(exc)) from None
+        return v
+
+    return Annotated[float, BeforeValidator(_convert)]
+
+
+Length = quantity_type("length")
+Pressure = quantity_type("pressure")
+ElectricField = quantity_type("electric_field")
+Force = quantity_type("force")
+Time = quantity_type("time")
+Dimensionless = quantity_type("dimensionless")
+Permittivity = quantity_type("permittivity")
+Voltage = quantity_type("voltage")
+Energy = quantity_type("energy")
+
+M = TypeVar("M", bound=BaseModel)
+
+
+def _allowed_keys(model: type[BaseModel], loc: tuple) -> list[str] | None:
+    """Walk ``loc`` through nested models and return the allowed keys at its parent."""
+    cur: Any = model
+    for part in loc[:-1]:
+        if isinstance(part, int):
+            continue
+        fields = getattr(cur, "model_fields", None)
+        if not fields or part not in fields:
+            return None
+        ann = fields[part].annotation
+        cur = _first_model(ann)
+        if cur is None:
+            return None
+    fields = getattr(cur, "model_fields", None)
+    return sorted(fields) if fields else None
+
+
+def _first_model(ann: Any):
+    import typing
+
+    if isinstance(ann, type) and issubclass(ann, BaseModel):
+        return ann
+    for arg in typing.get_args(ann):
+        m = _first_model(arg)
+        if m is not None:
+            return m
+    return None
+
+
+def validate_model(model: type[M], data: dict, source: str = "<config>") -> M:
+    """Validate ``data`` against ``model``; on failure raise :class:`ConfigError`
+    with one line per problem naming the source, the dotted key and what is allowed."""
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        lines = []
+        for err in exc.errors():
+            loc = tuple(err["loc"])
+            key = ".".join(str(p) for p in loc) or "<top level>"
+            msg = err["msg"]
+            if err["type"] == "extra_forbidden":
+                allowed = _allowed_keys(model, loc)
+                msg = "unknown key" + (f"; allowed keys here: {', '.join(allowed)}" if allowed else "")
+            elif err["type"] == "missing":
+                msg = "required key is missing"
+            elif msg.startswith("Value error, "):
+                msg = msg[len("Value error, "):]
+            lines.append(f"{source}: {key}: {msg}")
+        raise ConfigError("invalid study configuration:\n  " + "\n  ".join(lines)) from None
+
+
+def load_toml(path: str | Path) -> dict:
+    """Read a TOML file into a dict, with a clear error on syntax problems."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: no such study file")
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None

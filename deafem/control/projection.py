@@ -1,0 +1,37 @@
+"""Parameter projection operators for adaptive laws (keep estimates in a known set)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def project_box(theta, y, lower, upper):
+    """Discontinuous projection onto the box ``lower <= theta <= upper``.
+
+    Returns the update direction ``y`` with every component set to zero where
+    the estimate sits on (or beyond) a bound and ``y`` points outward. Works on
+    scalars and arrays (elementwise); units are those of ``y``."""
+    theta = np.asarray(theta, dtype=float)
+    y = np.asarray(y, dtype=float)
+    out = np.where(((theta >= upper) & (y > 0)) | ((theta <= lower) & (y < 0)), 0.0, y)
+    return out if out.ndim else float(out)
+
+
+def project_ball(theta, y, bound, eps=0.1):
+    """Smooth (Lipschitz) projection of Pomet and Praly onto ``|theta| <= bound``.
+
+    With the convex function ``f = ((1 + eps)|theta|^2 - bound^2) / (eps bound^2)``
+    (``f = 0`` on the sphere of radius ``bound / sqrt(1 + eps)``, ``f = 1`` on
+    the sphere of radius ``bound``), the update is
+    ``y - grad f (grad f . y) f / |grad f|^2`` where ``f > 0`` and
+    ``grad f . y > 0``, and ``y`` elsewhere. An estimate started with
+    ``|theta| <= bound`` stays there. Scalars or 1-D arrays; units of ``y``.
+    """
+    theta = np.atleast_1d(np.asarray(theta, dtype=float))
+    y = np.atleast_1d(np.asarray(y, dtype=float))
+    f = ((1.0 + eps) * theta @ theta - bound**2) / (eps * bound**2)
+    grad = 2.0 * (1.0 + eps) * theta / (eps * bound**2)
+    gy = grad @ y
+    if f > 0.0 and gy > 0.0:
+        y = y - grad * gy * f / (grad @ grad)
+    return y if y.size > 1 else float(y[0])

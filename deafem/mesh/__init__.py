@@ -1,0 +1,1 @@
+"""deafem.mesh"""

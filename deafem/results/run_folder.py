@@ -1,0 +1,187 @@
+"""Run folders: the one place a study writes its results.
+
+A run is written into a working folder ``<out>.partial`` next to the final
+location; tables are flushed row by row so a killed run keeps what it computed.
+Only when the study returns is the folder renamed to ``<out>`` (an atomic
+rename on one file system). A folder named ``<out>`` therefore always holds a
+complete run with a ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import shutil
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+PARTIAL_SUFFIX = ".partial"
+
+
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (np.bool_,)):
+        return bool(obj)
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
+
+
+def write_json(path: Path, obj: Any) -> None:
+    """Write ``obj`` as indented JSON (numpy types converted, NaN -> null), atomically."""
+    tmp = path.with_name(path.name + ".tmp")
+    with tmp.open("w") as fh:
+        json.dump(_jsonable(obj), fh, indent=2, sort_keys=False)
+        fh.write("\n")
+    os.replace(tmp, path)
+
+
+class CsvTable:
+    """A CSV file written row by row and flushed after each row.
+
+    Column names carry their units (``field_V_per_m``, ``stretch_1``)."""
+
+    def __init__(self, path: Path, columns: Sequence[str]):
+        self.path = path
+        self.columns = list(columns)
+        self._fh = path.open("w", newline="")
+        self._writer = csv.writer(self._fh)
+        self._writer.writerow(self.columns)
+        self._fh.flush()
+        self.rows: list[list[float]] = []
+
+    def append(self, row: dict[str, Any] | Sequence[Any]) -> None:
+        """Append one row (a dict keyed by column name, or a sequence in column order)."""
+        if isinstance(row, dict):
+            missing = set(self.columns) - set(row)
+            extra = set(row) - set(self.columns)
+            if missing or extra:
+                raise KeyError(f"row keys do not match columns: missing {sorted(missing)}, extra {sorted(extra)}")
+            values = [row[c] for c in self.columns]
+        else:
+            values = list(row)
+        self.rows.append(values)
+        self._writer.writerow([_fmt(v) for v in values])
+        self._fh.flush()
+
+    def column(self, name: str) -> np.ndarray:
+        """Values of one column as a float array."""
+        i = self.columns.index(name)
+        return np.array([r[i] for r in self.rows], dtype=float)
+
+    def close(self) -> None:
+        if not self._fh.closed:
+            self._fh.close()
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, (float, np.floating)):
+        return repr(float(v))
+    return str(v)
+
+
+class RunFolder:
+    """Working folder of one run; see the module docstring for the life cycle.
+
+    ``final`` is where the run will appear when :meth:`commit` is called.
+    """
+
+    def __init__(self, final: str | Path, *, overwrite: bool = False):
+        self.final = Path(final).resolve()
+        if self.final.exists() and not overwrite:
+            from ..errors import ConfigError
+
+            raise ConfigError(f"output folder {self.final} exists; choose another --out or pass --overwrite")
+        self.path = self.final.with_name(self.final.name + PARTIAL_SUFFIX)
+        if self.path.exists():
+            shutil.rmtree(self.path)
+        self.path.mkdir(parents=True)
+        self.overwrite = overwrite
+        self._tables: list[CsvTable] = []
+
+    # -- sub folders -----------------------------------------------------
+    @property
+    def plots(self) -> Path:
+        """Folder for PNG plots."""
+        p = self.path / "plots"
+        p.mkdir(exist_ok=True)
+        return p
+
+    @property
+    def fields(self) -> Path:
+        """Folder for VTU meshes with fields and their .pvd series."""
+        p = self.path / "fields"
+        p.mkdir(exist_ok=True)
+        return p
+
+    # -- writers ---------------------------------------------------------
+    def table(self, name: str, columns: Sequence[str]) -> CsvTable:
+        """Open a CSV table ``name`` (e.g. ``"data.csv"``) in the run folder."""
+        t = CsvTable(self.path / name, columns)
+        self._tables.append(t)
+        return t
+
+    def write_table(self, name: str, columns: dict[str, Iterable[float]]) -> Path:
+        """Write a whole CSV table from a dict of equal-length columns."""
+        cols = {k: np.asarray(list(v) if not isinstance(v, np.ndarray) else v) for k, v in columns.items()}
+        n = {len(v) for v in cols.values()}
+        if len(n) > 1:
+            raise ValueError(f"columns of {name} differ in length: { {k: len(v) for k, v in cols.items()} }")
+        t = self.table(name, list(cols))
+        for i in range(n.pop() if n else 0):
+            t.append([cols[k][i] for k in cols])
+        t.close()
+        return t.path
+
+    def write_json(self, name: str, obj: Any) -> Path:
+        """Write ``obj`` as JSON file ``name`` in the run folder."""
+        p = self.path / name
+        write_json(p, obj)
+        return p
+
+    def write_text(self, name: str, text: str) -> Path:
+        p = self.path / name
+        p.write_text(text)
+        return p
+
+    # -- life cycle ------------------------------------------------------
+    def commit(self) -> Path:
+        """Close tables and rename the working folder to its final name."""
+        for t in self._tables:
+            t.close()
+        if self.final.exists():
+            if not self.overwrite:
+                from ..errors import ConfigError
+
+                raise ConfigError(f"output folder {self.final} appeared during the run; results kept in {self.path}")
+            trash = self.final.with_name(self.final.name + ".old")
+            if trash.exists():
+                shutil.rmtree(trash)
+            os.replace(self.final, trash)
+            os.replace(self.path, self.final)
+            shutil.rmtree(trash)
+        else:
+            os.replace(self.path, self.final)
+        self.path = self.final
+        return self.final
+
+    def discard(self) -> None:
+        """Remove the working folder (used when input validation fails late)."""
+        for t in self._tables:
+            t.close()
+        if self.path.exists() and self.path != self.final:
+            shutil.rmtree(self.path)

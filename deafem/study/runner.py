@@ -1,0 +1,140 @@
+"""The study runner: TOML -> validated config -> run folder.
+
+A study kind is a module in :mod:`deafem.study` that defines
+
+* ``Config``: a pydantic model (a :class:`~deafem.config.StrictModel`) whose
+  ``kind`` field is a ``Literal`` of the kind's name, and
+* ``run(config, folder, *, progress=True) -> dict``: runs the study, writes its
+  files into ``folder`` (a :class:`~deafem.results.RunFolder`) and returns the
+  kind's part of ``summary.json``. It must contain ``"stop_reason"`` (a
+  sentence saying why the run ended).
+
+The runner adds the metadata (library versions, config hash, wall time),
+writes ``config.resolved.toml`` (SI values) and ``summary.json`` and commits
+the folder atomically.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import json
+import logging
+import platform
+import sys
+import time
+import traceback
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from .. import __version__
+from ..config.base import load_toml, validate_model
+from ..errors import ConfigError
+from ..results.run_folder import RunFolder
+
+log = logging.getLogger(__name__)
+
+#: kind name -> module implementing it
+KINDS: dict[str, str] = {
+    "homogeneous": "deafem.study.homogeneous",
+    "control": "deafem.study.control",
+}
+
+
+def kind_module(kind: str):
+    """Import and return the module implementing study ``kind``."""
+    if kind not in KINDS:
+        raise ConfigError(f"unknown study kind {kind!r}; allowed kinds: {', '.join(sorted(KINDS))}")
+    return importlib.import_module(KINDS[kind])
+
+
+def load_study(source: str | Path | dict, *, name: str | None = None):
+    """Validate a study given as a TOML path or a dict; return (config, name).
+
+    Raises :class:`ConfigError` naming the file and key on any problem."""
+    if isinstance(source, dict):
+        data, src = dict(source), name or "<dict>"
+        study_name = name or data.get("name") or "study"
+    else:
+        path = Path(source)
+        data, src = load_toml(path), str(path)
+        study_name = name or data.get("name") or path.stem
+    kind = data.get("kind")
+    if kind is None:
+        raise ConfigError(f"{src}: kind: required key is missing; allowed kinds: {', '.join(sorted(KINDS))}")
+    mod = kind_module(kind)
+    cfg = validate_model(mod.Config, data, src)
+    return cfg, study_name
+
+
+def _drop_none(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {k: _drop_none(v) for k, v in obj.items() if v is not None}
+    if isinstance(obj, list):
+        return [_drop_none(v) for v in obj if v is not None]
+    return obj
+
+
+def resolved_dict(cfg) -> dict:
+    """The config as plain data in SI units (what config.resolved.toml holds)."""
+    return _drop_none(cfg.model_dump(mode="json"))
+
+
+def config_hash(cfg) -> str:
+    """SHA-256 of the canonical JSON of the resolved config."""
+    blob = json.dumps(resolved_dict(cfg), sort_keys=True, separators=(",", ":")).encode()
+    return hashlib.sha256(blob).hexdigest()
+
+
+def library_versions() -> dict[str, str]:
+    """Versions of the libraries that determine the numbers."""
+    out = {"deafem": __version__, "python": platform.python_version()}
+    for mod in ("numpy", "scipy", "skfem", "meshio", "pydantic", "pypardiso"):
+        try:
+            m = importlib.import_module(mod)
+            out[mod] = getattr(m, "__version__", "unknown")
+        except Exception:  # noqa: BLE001 - optional libraries
+            pass
+    return out
+
+
+def run_study(source: str | Path | dict, out: str | Path | None = None, *, overwrite: bool = False,
+              progress: bool = True, name: str | None = None) -> Path:
+    """Run a study (TOML path or dict) and return the path of its complete run folder.
+
+    The folder is ``out`` or ``runs/<name>``. Validation happens before anything
+    is written: a bad config raises :class:`ConfigError` and creates no folder."""
+    cfg, study_name = load_study(source, name=name)
+    mod = kind_module(cfg.kind)
+    out = Path(out) if out is not None else Path("runs") / study_name
+    folder = RunFolder(out, overwrite=overwrite)
+    resolved = resolved_dict(cfg)
+    header = (f"# deafem {__version__}: resolved configuration of study {study_name!r}\n"
+              "# all quantities in SI units (m, Pa, V/m, N, s, F/m)\n")
+    folder.write_text("config.resolved.toml", header + tomli_w.dumps(resolved))
+    started = datetime.now(timezone.utc)
+    t0 = time.perf_counter()
+    try:
+        summary = mod.run(cfg, folder, progress=progress)
+    except BaseException as exc:  # keep the partial folder with the reason
+        (folder.path / "error.txt").write_text("".join(traceback.format_exception(exc)))
+        for t in folder._tables:
+            t.close()
+        log.error("run failed; partial results kept in %s", folder.path)
+        raise
+    if "stop_reason" not in summary:
+        raise RuntimeError(f"study kind {cfg.kind!r} returned no stop_reason")
+    meta = {
+        "study": study_name,
+        "kind": cfg.kind,
+        "config_sha256": config_hash(cfg),
+        "started_utc": started.isoformat(timespec="seconds"),
+        "wall_time_s": time.perf_counter() - t0,
+        "versions": library_versions(),
+        "command": " ".join(sys.argv),
+    }
+    folder.write_json("summary.json", {**summary, "meta": meta})
+    return folder.commit()
