@@ -1,0 +1,154 @@
+"""Stiffener (tape strip) layouts on the top face of a layered DEA plate.
+
+Coordinates: x along the strips (clamped edge x = 0, free edge x = L), y across
+the plate (0 <= y <= W), SI units (m). A layout is a list of :class:`Strip`
+rectangles in full-plate coordinates, whatever model (half or full) is meshed
+later.
+
+Default rule of physics.md §2: ``count`` strips of equal width
+``width / count`` (the total width is kept when a strip is split), separated by
+equal gaps ``g = (W - width) / (count + 1)`` between neighbouring strips and
+between the outer strips and the plate edges. A ``pitch`` (centre-to-centre
+distance, layout centred on y = W/2) or explicit centre ``positions`` replace
+the default spacing. ``kind = "full"`` covers the whole top face (one strip,
+``stiffener_0``); ``kind = "none"`` has no stiffener.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Annotated, Literal, Optional
+
+from pydantic import Field, model_validator
+
+from ..config.base import Length, StrictModel
+from ..errors import MeshError
+
+PositiveLength = Annotated[Length, Field(gt=0)]
+NonNegativeLength = Annotated[Length, Field(ge=0)]
+
+#: relative tolerance on lengths (fraction of the plate size) for layout checks
+LAYOUT_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Strip:
+    """One stiffener strip: a rectangle on the top face, SI (m)."""
+
+    y_min: float
+    y_max: float
+    x_min: float
+    x_max: float
+
+    @property
+    def width(self) -> float:
+        """Strip width across the plate (m)."""
+        return self.y_max - self.y_min
+
+    @property
+    def length(self) -> float:
+        """Strip length along x (m)."""
+        return self.x_max - self.x_min
+
+    @property
+    def y_centre(self) -> float:
+        """Centre of the strip across the plate (m)."""
+        return 0.5 * (self.y_min + self.y_max)
+
+
+class StiffenerLayout(StrictModel):
+    """Stiffener strips on the top face (lengths accept "3 mm", "50 um" or SI numbers).
+
+    - ``kind``: ``"strips"`` (default), ``"full"`` (fully covered top face) or
+      ``"none"``.
+    - ``count``: number of strips; ``width``: their **total** width (each strip
+      is ``width / count`` wide); ``thickness``: tape thickness ``a1``.
+    - ``pitch``: centre-to-centre distance (layout centred on the plate), or
+      ``positions``: explicit strip centres y (full-plate coordinates, m);
+      neither: equal gaps ``(W - width)/(count + 1)``.
+    - ``length``: strip length along x (default: the plate length, from the
+      clamped edge to the free edge); ``x_start``: its start (default: centred
+      along x, i.e. 0 for full-length strips).
+    """
+
+    kind: Literal["strips", "full", "none"] = "strips"
+    count: Annotated[int, Field(ge=1)] = 1
+    width: PositiveLength = 3.0e-3
+    thickness: PositiveLength = 50.0e-6
+    pitch: Optional[PositiveLength] = None
+    positions: Optional[list[Length]] = None
+    length: Optional[PositiveLength] = None
+    x_start: Optional[NonNegativeLength] = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _count_from_positions(cls, data):
+        if isinstance(data, dict) and data.get("positions") is not None and "count" not in data:
+            data = {**data, "count": len(data["positions"])}
+        return data
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if self.pitch is not None and self.positions is not None:
+            raise ValueError("give either stiffeners.pitch or stiffeners.positions, not both")
+        if self.positions is not None:
+            if len(self.positions) == 0:
+                raise ValueError("stiffeners.positions is empty; give at least one strip centre")
+            if self.count != len(self.positions):
+                raise ValueError(f"stiffeners.count = {self.count} but {len(self.positions)} "
+                                 "positions are given")
+        return self
+
+
+def strip_layout(layout: StiffenerLayout, plate_length: float, plate_width: float) -> list[Strip]:
+    """Strips of ``layout`` on a plate ``plate_length`` (x) by ``plate_width`` (y), in m,
+    sorted by y. Raises :class:`MeshError` for strips that overlap, leave the
+    plate, or do not fit."""
+    L, W = float(plate_length), float(plate_width)
+    tol = LAYOUT_RTOL * max(L, W)
+    if layout.kind == "none":
+        return []
+    length = L if layout.length is None else layout.length
+    if length > L + tol:
+        raise MeshError(f"stiffeners.length = {length:g} m exceeds the plate length {L:g} m")
+    length = min(length, L)
+    x0 = 0.5 * (L - length) if layout.x_start is None else layout.x_start
+    if x0 + length > L + tol:
+        raise MeshError(f"stiffener strips from x = {x0:g} m over {length:g} m leave the plate "
+                        f"(length {L:g} m); lower stiffeners.x_start or stiffeners.length")
+    x1 = min(x0 + length, L)
+    if layout.kind == "full":
+        return [Strip(0.0, W, x0, x1)]
+
+    n = layout.count
+    w = layout.width / n
+    if layout.positions is not None:
+        centres = sorted(float(c) for c in layout.positions)
+    elif layout.pitch is not None:
+        centres = [0.5 * W + (k - 0.5 * (n - 1)) * layout.pitch for k in range(n)]
+    else:
+        gap = (W - layout.width) / (n + 1)
+        if gap < -tol:
+            raise MeshError(f"stiffeners.width = {layout.width:g} m (total) is wider than the "
+                            f"plate ({W:g} m)")
+        centres = [gap * (k + 1) + w * (k + 0.5) for k in range(n)]
+    strips = [Strip(c - 0.5 * w, c + 0.5 * w, x0, x1) for c in centres]
+    for k, s in enumerate(strips):
+        if s.y_min < -tol or s.y_max > W + tol:
+            raise MeshError(f"stiffener strip {k} (y = {s.y_min:g} .. {s.y_max:g} m) lies beyond the "
+                            f"plate edges (0 .. {W:g} m); check stiffeners.positions/pitch/width")
+    for k in range(n - 1):
+        if strips[k].y_max > strips[k + 1].y_min + tol:
+            raise MeshError(f"stiffener strips {k} and {k + 1} overlap (y = {strips[k].y_min:g} .. "
+                            f"{strips[k].y_max:g} m and {strips[k + 1].y_min:g} .. {strips[k + 1].y_max:g} m); "
+                            "reduce stiffeners.width or increase the pitch")
+    # snap edges that touch the plate edges within tolerance
+    return [Strip(max(s.y_min, 0.0), min(s.y_max, W), s.x_min, s.x_max) for s in strips]
+
+
+def is_mirror_symmetric(strips: list[Strip], plate_width: float) -> bool:
+    """True when the strip set is mirror symmetric about y = W/2 (to 1e-9 W)."""
+    tol = LAYOUT_RTOL * plate_width * 10
+    mirrored = sorted((plate_width - s.y_max, plate_width - s.y_min, s.x_min, s.x_max) for s in strips)
+    own = sorted((s.y_min, s.y_max, s.x_min, s.x_max) for s in strips)
+    return all(abs(a - b) <= tol for m, o in zip(mirrored, own) for a, b in zip(m, o))
