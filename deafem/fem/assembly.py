@@ -1,0 +1,81 @@
+"""Sparse assembly with the structure built once.
+
+A :class:`SparsePattern` is created from blocks of element index arrays
+(rows, cols per element entry). It computes the CSR structure of the reduced
+system (constrained DOFs removed; optionally only the upper triangle for
+symmetric solvers) and, per block, the map from element-matrix entries to
+CSR data positions. Each Newton iteration then only scatters values with
+``np.bincount``: no index sorting, no COO-to-CSR conversion.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+
+@dataclass
+class _Block:
+    keep: np.ndarray      # flat positions of kept entries in the block's value array
+    target: np.ndarray    # CSR data index of each kept entry
+    size: int             # number of entries of the block's value array
+
+
+class SparsePattern:
+    """CSR structure of an ``n x n`` reduced matrix assembled from blocks.
+
+    ``reduce`` maps a global index to its reduced index (``-1`` = eliminated).
+    Each block is given by ``(rows, cols)`` arrays of global indices with the
+    shape of the block's values (e.g. ``(ne, nloc, nloc)``).
+    """
+
+    def __init__(self, n: int, reduce: np.ndarray, blocks: list[tuple[np.ndarray, np.ndarray]],
+                 *, upper: bool = True):
+        self.n = n
+        self.upper = upper
+        keys_all = []
+        prepared = []
+        for rows, cols in blocks:
+            r = reduce[rows.ravel()]
+            c = reduce[cols.ravel()]
+            ok = (r >= 0) & (c >= 0)
+            if upper:
+                ok &= r <= c
+            keep = np.nonzero(ok)[0]
+            keys = r[keep].astype(np.int64) * n + c[keep]
+            keys_all.append(keys)
+            prepared.append((keep, keys, rows.size))
+        # every diagonal entry is stored (required by symmetric direct solvers)
+        diag = np.arange(n, dtype=np.int64) * (n + 1)
+        uniq, inv = np.unique(np.concatenate(keys_all + [diag]), return_inverse=True)
+        self.nnz = len(uniq)
+        rows_u = uniq // n
+        self.indices = (uniq % n).astype(np.int32)
+        self.indptr = np.zeros(n + 1, dtype=np.int32)
+        np.cumsum(np.bincount(rows_u, minlength=n), out=self.indptr[1:])
+        self.blocks: list[_Block] = []
+        start = 0
+        for keep, keys, size in prepared:
+            self.blocks.append(_Block(keep=keep, target=inv[start:start + len(keys)], size=size))
+            start += len(keys)
+
+    def assemble(self, values: list[np.ndarray]) -> sp.csr_matrix:
+        """Scatter the per-block value arrays into a new CSR matrix (same
+        structure every call)."""
+        data = np.zeros(self.nnz)
+        for blk, vals in zip(self.blocks, values):
+            if vals is None:
+                continue
+            flat = vals.reshape(-1)
+            if flat.size != blk.size:
+                raise ValueError(f"block has {flat.size} values, pattern expects {blk.size}")
+            data += np.bincount(blk.target, weights=flat[blk.keep], minlength=self.nnz)
+        return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
+
+
+def full_from_upper(A: sp.csr_matrix) -> sp.csr_matrix:
+    """Full symmetric matrix from its upper-triangular storage."""
+    d = sp.diags(A.diagonal())
+    return (A + A.T - d).tocsr()

@@ -1,0 +1,248 @@
+"""Vectorized element kernels: energy, residual and tangent of a region.
+
+One call evaluates a set of elements that share a material, formulation and
+field channel. Everything is array arithmetic over (element, quadrature
+point); the tangent contraction ``K_e = sum_q G^T A G w`` runs as two batched
+matrix products (BLAS), processed in element chunks that fit in cache.
+
+Formulations (physics.md 3.1):
+
+* ``displacement``: ``W_iso + U(J)`` at every quadrature point.
+* ``hybrid`` (mixed u-p with an element-wise discontinuous pressure, linear
+  ``[1, xi, eta, zeta]`` on quadratic elements, constant on hex8). With a
+  finite bulk modulus the pressure is condensed element by element: ``p =
+  K M^-1 g(u)`` with ``g = int q (J - 1)``, the same stationary point as the
+  three-field ABAQUS hybrid brick, so the global matrix stays displacement-only
+  and symmetric. With ``K = inf`` (or on request) the pressure coefficients
+  are global unknowns (``mixed``) and the matrix is a symmetric saddle point.
+
+Units: displacements m, stresses Pa, element residuals N, tangents N/m,
+energies J.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..materials import Material
+from ..materials.kinematics import det_and_inv_transpose, outer, outer_crossed
+from .space import HexSpace
+
+CHUNK = 96  # elements per chunk: keeps the (chunk, nq, 81) tangent in cache
+
+
+@dataclass
+class RegionOutput:
+    """What one region contributes; arrays are per element of the region."""
+
+    energy: float
+    residual: np.ndarray          # (ne, nloc) internal force at the current field, N
+    residual_field: np.ndarray    # (ne, nloc) d residual / d s (s = field^2), N/(V/m)^2
+    tangent: np.ndarray | None    # (ne, nloc, nloc) N/m
+    energy_field: float = 0.0     # d energy / d s, J/(V/m)^2
+    # mixed hybrid only
+    Bp: np.ndarray | None = None  # (ne, npe, nloc): d g / d u
+    g: np.ndarray | None = None   # (ne, npe): int q (J - 1), m^3
+    # condensed hybrid: element pressure coefficients (Pa)
+    pressure: np.ndarray | None = None
+
+
+def pressure_dofs_per_element(space: HexSpace) -> int:
+    """Number of pressure coefficients per element (4 on quadratic, 1 on hex8)."""
+    return 1 if space.element == "hex8" else 4
+
+
+def pressure_basis(space: HexSpace) -> np.ndarray:
+    """Pressure basis at the quadrature points, shape (nq, npe)."""
+    Q = space.pressure_basis()
+    return Q[:, : pressure_dofs_per_element(space)]
+
+
+def pressure_mass(space: HexSpace, elems: np.ndarray) -> np.ndarray:
+    """Element pressure mass matrices ``M = int q q^T dV``, shape (ne, npe, npe), m^3."""
+    Q = pressure_basis(space)
+    return np.einsum("eq,qa,qb->eab", space.w[elems], Q, Q)
+
+
+class RegionKernel:
+    """Evaluator for one region (elements ``elems`` of ``space``).
+
+    ``direction`` is the reference unit normal N of the active layers; the
+    nominal field is ``E0 = sqrt(s) N`` with the load parameter ``s`` (V/m)^2
+    supplied per call (0 for passive regions)."""
+
+    def __init__(self, space: HexSpace, elems: np.ndarray, material: Material, *,
+                 formulation: str = "hybrid", direction=(0.0, 0.0, 1.0), mixed: bool | None = None):
+        if formulation not in ("hybrid", "displacement"):
+            raise ValueError(f"formulation must be 'hybrid' or 'displacement', got {formulation!r}")
+        self.space = space
+        self.elems = np.asarray(elems, dtype=np.int64)
+        self.material = material
+        self.formulation = formulation
+        self.direction = np.asarray(direction, dtype=float)
+        K = material.solid.K
+        if formulation == "displacement" and not math.isfinite(K):
+            raise ValueError("the displacement formulation needs a finite bulk modulus; use 'hybrid' for K = inf")
+        self.mixed = (formulation == "hybrid") and (not math.isfinite(K) if mixed is None else mixed)
+        if formulation == "hybrid":
+            self.Q = pressure_basis(space)
+            self.M = pressure_mass(space, self.elems)
+            self.Minv = np.linalg.inv(self.M)
+        self.active = material.dielectric is not None
+        nb = space.nb
+        self.nloc = 3 * nb
+
+    # ------------------------------------------------------------------
+    def evaluate(self, u: np.ndarray, s: float = 0.0, p: np.ndarray | None = None, *,
+                 tangent: bool = True) -> RegionOutput:
+        """Energy, residual (and tangent) of the region at displacement ``u``
+        (full vector, m), field load ``s = E0^2`` ((V/m)^2) and, for the mixed
+        hybrid form, element pressure coefficients ``p`` (ne, npe) in Pa.
+
+        The tangent is returned in the local layout (element, node a,
+        component i, component k, node b), shape (ne, nb, 3, 3, nb): the
+        layout the batched products produce without a transpose; the sparse
+        pattern is built for it (see :meth:`local_index`)."""
+        sp = self.space
+        ne = len(self.elems)
+        nb, nq, nloc = sp.nb, sp.nq, self.nloc
+        res = np.empty((ne, nloc))
+        res_f = np.zeros((ne, nloc))
+        Kt = np.empty((ne, nb, 3, 3, nb)) if tangent else None
+        hybrid = self.formulation == "hybrid"
+        npe = self.Q.shape[1] if hybrid else 0
+        Bp = np.empty((ne, npe, nloc)) if self.mixed else None
+        gv = np.empty((ne, npe)) if self.mixed else None
+        pc = np.empty((ne, npe)) if (hybrid and not self.mixed) else None
+        energy = 0.0
+        energy_f = 0.0
+        solid = self.material.solid
+        diel = self.material.dielectric
+        ue_all = u[sp.edofs[self.elems]].reshape(ne, nb, 3)
+        for c0 in range(0, ne, CHUNK):
+            c1 = min(c0 + CHUNK, ne)
+            el = self.elems[c0:c1]
+            n = c1 - c0
+            G = sp.G[el]                       # (n, q, a, J)
+            Gw = sp.Gw[el]
+            w = sp.w[el]                       # (n, q)
+            Fb = np.matmul(ue_all[c0:c1].transpose(0, 2, 1)[:, None], G)  # (n, q, i, J)
+            Fb[..., 0, 0] += 1.0
+            Fb[..., 1, 1] += 1.0
+            Fb[..., 2, 2] += 1.0
+            F = Fb.transpose(2, 3, 0, 1).reshape(3, 3, n * nq)
+            J, H = det_and_inv_transpose(F)
+            if np.any(J <= 0.0):
+                raise FloatingPointError("non-positive Jacobian det F at a quadrature point")
+            wf = w.reshape(-1)
+            energy += float(wf @ solid.iso_energy(F))
+            # volumetric part: pressure-like scalar pv and its tangent coefficients
+            if self.formulation == "displacement":
+                pv = solid.dU(J)
+                energy += float(wf @ solid.U(J))
+                a_hh = solid.d2U(J) * J * J + pv * J
+            else:
+                Q = self.Q
+                if self.mixed:
+                    pe = p[c0:c1]
+                    gv[c0:c1] = np.einsum("eq,qa->ea", (J - 1.0).reshape(n, nq) * w, Q)
+                    energy += float(np.sum(gv[c0:c1] * pe))
+                    if math.isfinite(solid.K):
+                        Mp = np.einsum("eab,eb->ea", self.M[c0:c1], pe)
+                        energy -= 0.5 * float(np.sum(Mp * pe)) / solid.K
+                else:
+                    g = np.einsum("eq,qa->ea", (J - 1.0).reshape(n, nq) * w, Q)
+                    pe = solid.K * np.einsum("eab,eb->ea", self.Minv[c0:c1], g)
+                    pc[c0:c1] = pe
+                    energy += 0.5 * float(np.sum(g * pe))          # K/2 g M^-1 g
+                pv = (pe @ Q.T).reshape(-1)
+                a_hh = pv * J
+            a_hx = pv * J
+            P, A, Pf, ef = _stress_tangent(F, J, H, solid.mu, pv, a_hh, a_hx,
+                                           diel.eps if self.active else 0.0, self.direction, s, tangent)
+            energy_f += float(wf @ ef) if ef is not None else 0.0
+            # residual: r[e, a, i] = sum_q,J Gw[e,q,a,J] P[e,q,i,J]
+            Pb = P.reshape(3, 3, n, nq).transpose(2, 3, 1, 0)    # (n, q, J, i)
+            GwT = sp.GwT[el]                                       # (n, a, q*J)
+            res[c0:c1] = np.matmul(GwT, Pb.reshape(n, nq * 3, 3)).reshape(n, nloc)
+            if Pf is not None:
+                Pfb = Pf.reshape(3, 3, n, nq).transpose(2, 3, 1, 0)
+                res_f[c0:c1] = np.matmul(GwT, Pfb.reshape(n, nq * 3, 3)).reshape(n, nloc)
+            if tangent:
+                # V[e,q,(J,i,k),b] = sum_L A[i,J,k,L] Gw[e,q,b,L];  K[e,a,(i,k,b)] = sum_(q,J) G[e,q,a,J] V
+                Ab = A.reshape(3, 3, 3, 3, n, nq).transpose(4, 5, 1, 0, 2, 3).reshape(n, nq, 27, 3)
+                V = np.matmul(Ab, sp.GwTL[el])                      # (n, q, 27, b)
+                Kt[c0:c1] = np.matmul(sp.GT[el], V.reshape(n, nq * 3, 9 * nb)).reshape(n, nb, 3, 3, nb)
+            if hybrid and (self.mixed or tangent):
+                # D[e,q,a,i] = sum_J Gw[e,q,a,J] (J H)[e,q,i,J];  B = sum_q Q[q,:] D
+                JH = (J * H).reshape(3, 3, n, nq).transpose(2, 3, 1, 0)   # (n, q, J, i)
+                D = np.matmul(Gw, JH).reshape(n, nq, nloc)                # (n, q, a*3+i)
+                B = np.einsum("qa,eqx->eax", self.Q, D)
+                if self.mixed:
+                    Bp[c0:c1] = B
+                elif tangent:
+                    MB = np.matmul(self.Minv[c0:c1], B)
+                    Kc = solid.K * np.matmul(B.transpose(0, 2, 1), MB)       # [(a,i),(b,k)]
+                    Kt[c0:c1] += Kc.reshape(n, nb, 3, nb, 3).transpose(0, 1, 2, 4, 3)
+        return RegionOutput(energy=energy, residual=res, residual_field=res_f, tangent=Kt,
+                            energy_field=energy_f, Bp=Bp, g=gv, pressure=pc)
+
+    def local_index(self) -> tuple[np.ndarray, np.ndarray]:
+        """Global (row, col) DOF indices of every tangent entry in the layout of
+        :meth:`evaluate`, each of shape (ne, nb, 3, 3, nb)."""
+        sp = self.space
+        nodes = sp.element_nodes[self.elems]                          # (ne, nb)
+        comp = np.arange(3)
+        rows = 3 * nodes[:, :, None, None, None] + comp[None, None, :, None, None]
+        cols = 3 * nodes[:, None, None, None, :] + comp[None, None, None, :, None]
+        shape = (len(self.elems), sp.nb, 3, 3, sp.nb)
+        return np.broadcast_to(rows, shape), np.broadcast_to(cols, shape)
+
+
+def _stress_tangent(F, J, H, mu, pv, a_hh, a_hx, eps, direction, s, tangent):
+    """Fused first Piola stress and tangent of neo-Hookean + volumetric +
+    electric terms at field load ``s`` (the reference implementation is
+    :mod:`deafem.materials`; tests check that both agree).
+
+    ``pv`` is the volumetric pressure (``U'(J)`` or the hybrid ``p``), with
+    tangent coefficients ``a_hh`` (of ``H x H``) and ``a_hx`` (of ``H_iL H_kJ``,
+    entering with a minus sign). Returns ``(P, A, P_el_unit, energy_el_unit)``."""
+    I1 = np.einsum("ij...,ij...->...", F, F)
+    c = mu * J ** (-2.0 / 3.0)
+    P = c * (F - (I1 / 3.0) * H) + (pv * J) * H
+    Pf = ef = None
+    if eps:
+        E0 = np.broadcast_to(np.asarray(direction, dtype=float)[:, None], (3, F.shape[-1]))
+        e = np.einsum("ij...,j...->i...", H, E0)
+        g = np.einsum("ij...,i...->j...", H, e)
+        ee = np.einsum("i...,i...->...", e, e)
+        eg = e[:, None] * g[None, :]
+        Pf = eps * J * (eg - 0.5 * ee * H)
+        ef = -0.5 * eps * J * ee
+        if s:
+            P += s * Pf
+    if not tangent:
+        return P, None, Pf, ef
+    alpha = c * (2.0 / 9.0) * I1 + a_hh
+    beta = c * (1.0 / 3.0) * I1 - a_hx
+    Z = (0.5 * alpha) * H - (2.0 / 3.0) * c * F
+    Zx = (0.5 * beta) * H
+    kappa = None
+    if eps and s:
+        kappa = s * eps * J
+        Z += (-0.25 * kappa * ee) * H + kappa * eg
+        Zx += (0.25 * kappa * ee) * H - kappa * eg
+    A = outer(H, Z)
+    A += outer(Z, H)
+    A += outer_crossed(H, Zx)
+    A += outer_crossed(Zx, H)
+    for i in range(3):
+        for J_ in range(3):
+            A[i, J_, i, J_] += c
+    if kappa is not None:
+        Cinv = np.einsum("mj...,ml...->jl...", H, H)
+        A -= kappa * e[:, None, None, None] * Cinv[None, :, None, :] * e[None, None, :, None]
+    return P, A, Pf, ef

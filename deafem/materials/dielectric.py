@@ -1,0 +1,79 @@
+"""Ideal dielectric, voltage controlled (physics.md 3.1-3.4).
+
+Electric enthalpy per reference volume
+
+    Omega_el(F, E0) = -(eps/2) J |F^-T E0|^2 ,
+
+with ``E0`` the nominal (reference) field in V/m, ``eps = eps_r eps_0`` in
+F/m. Its stress is exactly the Maxwell stress
+``sigma_M = eps (E x E - 1/2 |E|^2 I)`` with the true field ``E = F^-T E0``.
+
+Arrays: ``F`` (3, 3, N), ``E0`` (3, N) or (3,) broadcast to all points.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import EPS0
+from ..errors import MaterialError
+from .kinematics import det_and_inv_transpose, matTvec, matvec, outer, outer_crossed
+
+
+@dataclass(frozen=True)
+class IdealDielectric:
+    """Ideal dielectric with relative permittivity ``eps_r`` (dimensionless)."""
+
+    eps_r: float
+
+    def __post_init__(self):
+        if not (isinstance(self.eps_r, (int, float)) and math.isfinite(self.eps_r) and self.eps_r > 0):
+            raise MaterialError(f"relative permittivity eps_r must be a positive number, got {self.eps_r!r}")
+
+    @property
+    def eps(self) -> float:
+        """Absolute permittivity in F/m."""
+        return self.eps_r * EPS0
+
+    @staticmethod
+    def _fields(F, E0, J=None, H=None):
+        if J is None:
+            J, H = det_and_inv_transpose(F)
+        E0 = np.asarray(E0, dtype=float)
+        if E0.ndim == 1:
+            E0 = np.broadcast_to(E0[:, None], (3, F.shape[-1]))
+        e = matvec(H, E0)          # true field E = F^-T E0
+        g = matTvec(H, e)          # C^-1 E0 = F^-1 E
+        ee = np.einsum("i...,i...->...", e, e)
+        return J, H, e, g, ee
+
+    def energy(self, F: np.ndarray, E0: np.ndarray) -> np.ndarray:
+        """``Omega_el = -(eps/2) J |F^-T E0|^2`` in J/m^3 (reference volume)."""
+        J, H, e, g, ee = self._fields(F, E0)
+        return -0.5 * self.eps * J * ee
+
+    def stress(self, F: np.ndarray, E0: np.ndarray, J=None, H=None) -> np.ndarray:
+        """First Piola stress of the electric term (Pa):
+        ``eps J (e_i g_J - 1/2 (e.e) H_iJ)``."""
+        J, H, e, g, ee = self._fields(F, E0, J, H)
+        return self.eps * J * (e[:, None] * g[None, :] - 0.5 * ee * H)
+
+    def tangent(self, F: np.ndarray, E0: np.ndarray, J=None, H=None) -> np.ndarray:
+        """Tangent of the electric term ``dP_el/dF`` (Pa), shape (3, 3, 3, 3, N)."""
+        J, H, e, g, ee = self._fields(F, E0, J, H)
+        eg = e[:, None] * g[None, :]                  # e_i g_J
+        Cinv = np.einsum("mj...,ml...->jl...", H, H)  # C^-1_JL
+        A = outer(eg, H) + outer(H, eg)               # e_i g_J H_kL + H_iJ e_k g_L
+        A -= outer_crossed(eg, H)                     # e_i g_L H_kJ
+        A -= outer_crossed(H, eg)                     # H_iL e_k g_J
+        A -= e[:, None, None, None] * Cinv[None, :, None, :] * e[None, None, :, None]
+        A -= 0.5 * ee * (outer(H, H) - outer_crossed(H, H))
+        A *= self.eps * J
+        return A
+
+    def stress_and_tangent(self, F, E0, J=None, H=None):
+        """Both :meth:`stress` and :meth:`tangent` with shared intermediates."""
+        return self.stress(F, E0, J, H), self.tangent(F, E0, J, H)

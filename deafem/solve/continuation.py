@@ -1,0 +1,498 @@
+"""Continuation: adaptive load stepping and arc-length through limit points.
+
+The load is a scalar parameter ``lam`` in [0, 1] along a :class:`LoadPath`
+(a linear map between two :class:`~deafem.fem.problem.Loads`). For field
+loading the path is linear in ``s = E0^2``, so the residual is affine in
+``lam`` and ``dR/dlam`` is exact (physics.md 3.4).
+
+* Load control: steps in ``lam`` that land on the requested checkpoints,
+  cut on divergence, grown after easy convergence, with a tangent predictor
+  from the last factorization.
+* Arc-length (Keller's pseudo arc-length with a hyperplane corrector and a
+  bordered solve that reuses one factorization per iteration): follows the
+  path through limit points of ``lam`` (pull-in), which it reports.
+* ``auto``: load control, switching to arc-length when load steps fail.
+
+Every run ends with a stated :attr:`Continuation.stop_reason`.
+The factorization's inertia is recorded at every converged state
+(``State.n_negative``) for stability checks; ``Problem.extra_terms`` is the
+hook for perturbation or damping terms.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Iterator
+
+import numpy as np
+
+from ..fem.problem import Evaluation, Loads, Problem
+from .newton import IterationRecord, NewtonOptions, newton
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class LoadPath:
+    """``loads(lam) = start + lam (end - start)`` for field squares, dead-load
+    scale and prescribed DOF values."""
+
+    start: Loads
+    end: Loads
+
+    def loads(self, lam: float) -> Loads:
+        """Load state at ``lam``."""
+        chans = set(self.start.s) | set(self.end.s)
+        s = {c: self.start.s.get(c, 0.0) + lam * (self.end.s.get(c, 0.0) - self.start.s.get(c, 0.0)) for c in chans}
+        t = self.start.traction + lam * (self.end.traction - self.start.traction)
+        p0, p1 = self.start.prescribed, self.end.prescribed
+        if p0 is None and p1 is None:
+            p = None
+        else:
+            p0 = np.zeros_like(p1) if p0 is None else p0
+            p1 = p0 if p1 is None else p1
+            p = p0 + lam * (p1 - p0)
+        return Loads(s=s, traction=t, prescribed=p)
+
+    @property
+    def prescribed_varies(self) -> bool:
+        p0, p1 = self.start.prescribed, self.end.prescribed
+        if p0 is None and p1 is None:
+            return False
+        if p0 is None or p1 is None:
+            return bool(np.any((p1 if p0 is None else p0) != 0))
+        return bool(np.any(p0 != p1))
+
+    def derivative(self, ev: Evaluation) -> np.ndarray:
+        """``dR/dlam`` at the evaluated state (field and dead-load parts)."""
+        d = (self.end.traction - self.start.traction) * ev.dr_dtraction
+        for c, v in ev.dr_ds.items():
+            ds = self.end.s.get(c, 0.0) - self.start.s.get(c, 0.0)
+            if ds:
+                d = d + ds * v
+        return d
+
+    def field(self, lam: float, channel: str) -> float:
+        """Nominal field magnitude (V/m) of ``channel`` at ``lam``."""
+        return math.sqrt(max(self.loads(lam).s.get(channel, 0.0), 0.0))
+
+
+@dataclass
+class ContinuationOptions:
+    """Step control. ``checkpoints`` are values of ``lam`` that load control
+    lands on exactly (e.g. equal field steps); ``initial_step`` is the first
+    ``dlam``. ``method`` is ``"auto"``, ``"load"`` or ``"arclength"``."""
+
+    method: str = "auto"
+    checkpoints: list[float] = field(default_factory=lambda: [1.0])
+    initial_step: float = 0.1
+    min_step: float = 1e-6
+    max_step: float = 1.0
+    adaptive: bool = True
+    grow: float = 1.5
+    cut: float = 0.5
+    easy_iterations: int = 4
+    target_iterations: int = 5
+    switch_after_cuts: int = 3
+    continue_after_limit: int = 4
+    max_steps: int = 500
+    predictor: str = "tangent"
+    newton: NewtonOptions = field(default_factory=NewtonOptions)
+
+    def __post_init__(self):
+        if self.method not in ("auto", "load", "arclength"):
+            raise ValueError(f"method must be auto, load or arclength, got {self.method!r}")
+        if self.predictor not in ("tangent", "secant", "none"):
+            raise ValueError(f"predictor must be tangent, secant or none, got {self.predictor!r}")
+
+
+@dataclass
+class State:
+    """A converged equilibrium state on the path."""
+
+    step: int
+    lam: float
+    x: np.ndarray
+    evaluation: Evaluation
+    loads: Loads
+    iterations: int
+    method: str
+    n_negative: int | None
+    records: list[IterationRecord]
+    arc: float = 0.0          # cumulative scaled arc length
+
+
+@dataclass
+class LimitPoint:
+    """A maximum of ``lam`` along the path, located by a parabola through the
+    three states around it (``states``, their arc coordinates ``taus``)."""
+
+    lam: float
+    tau: float
+    states: tuple
+    taus: tuple
+    state: "State | None" = None   # converged state at the limit (tangent's load component ~ 0)
+
+    def interpolate(self, values) -> float:
+        """Value at the limit point of a quantity given at the three states."""
+        c = np.polyfit(np.asarray(self.taus), np.asarray(values, dtype=float), 2)
+        return float(np.polyval(c, self.tau))
+
+
+class Continuation:
+    """Follow the equilibrium path of ``problem`` along ``path``.
+
+    Iterate :meth:`run` to receive converged :class:`State` objects. After
+    the iteration ends, :attr:`stop_reason` says why, :attr:`limit_points`
+    lists the limit points passed, and :attr:`records` holds every Newton
+    iteration's timings. ``describe(lam)`` formats a load for messages."""
+
+    def __init__(self, problem: Problem, path: LoadPath, solver, options: ContinuationOptions | None = None,
+                 *, describe: Callable[[float], str] | None = None):
+        self.problem = problem
+        self.path = path
+        self.solver = solver
+        self.opt = options or ContinuationOptions()
+        self.describe = describe or (lambda lam: f"load factor {lam:.6g}")
+        self.stop_reason: str | None = None
+        self.limit_points: list[LimitPoint] = []
+        self.records: list[IterationRecord] = []
+        self.failed_attempts = 0
+        self.saddle = problem.n_p > 0
+        if self.opt.method != "load" and path.prescribed_varies:
+            raise ValueError("arc-length continuation needs constant prescribed displacements; use method='load'")
+
+    # -- helpers --------------------------------------------------------
+    def _evaluate(self, lam: float):
+        loads = self.path.loads(lam)
+        return lambda x, tangent: self.problem.evaluate(x, loads, tangent=tangent)
+
+    def _newton(self, x0, lam, r_ref):
+        res = newton(self._evaluate(lam), x0, self.solver, options=self.opt.newton, r_ref=r_ref,
+                     saddle=self.saddle)
+        self.records.extend(res.records)
+        return res
+
+    def _negative(self) -> int | None:
+        inert = self.solver.inertia()
+        if inert is None:
+            return None
+        return inert[1] - self.problem.n_p
+
+    _fact_state: State | None = None
+
+    def _factorized_at(self, state: State) -> None:
+        """Make sure the solver holds a factorization at (or next to) ``state``:
+        the last Newton iteration's one when ``state`` came from it, else a new one."""
+        if self._fact_state is not state:
+            ev = state.evaluation
+            if ev.tangent is None:
+                ev = self.problem.evaluate(state.x, state.loads, tangent=True)
+                state.evaluation = ev
+            self.solver.factorize(ev.tangent)
+            state.n_negative = self._negative()
+            self._fact_state = state
+
+    def _converged_state(self, state: State) -> State:
+        """Register a new converged state whose last Newton iteration factorized
+        the tangent next to it (or, for zero iterations, nothing)."""
+        self._fact_state = state if state.iterations > 0 else None
+        return state
+
+    def _tangent_direction(self, state: State) -> np.ndarray:
+        """``v = dx/dlam`` on the path at ``state`` from ``K v = -dR/dlam``."""
+        self._factorized_at(state)
+        return self.solver.solve(-self.path.derivative(state.evaluation))
+
+    # -- driver ---------------------------------------------------------
+    def run(self, x0: np.ndarray | None = None, lam0: float = 0.0) -> Iterator[State]:
+        """Generate converged states from ``lam0`` (the first yielded state is
+        the equilibrium at ``lam0``) until the target ``lam = 1``, a limit
+        point (plus ``continue_after_limit`` steps), or a step below minimum."""
+        opt = self.opt
+        x0 = self.problem.initial_state() if x0 is None else x0
+        res = self._newton(x0, lam0, None)
+        if not res.converged:
+            self.stop_reason = f"no equilibrium at the start ({self.describe(lam0)}): {res.reason}"
+            return
+        state = self._converged_state(State(0, lam0, res.x, res.evaluation, self.path.loads(lam0),
+                                            res.iterations, "start", None, res.records))
+        if res.iterations:
+            state.n_negative = self._negative()
+        yield state
+        method = "arclength" if opt.method == "arclength" else "load"
+        yield from (self._load_control(state) if method == "load" else self._arclength(state, None, None))
+
+    def _load_control(self, state: State) -> Iterator[State]:
+        opt = self.opt
+        checkpoints = sorted(c for c in opt.checkpoints if c > state.lam + 1e-14)
+        if not checkpoints or checkpoints[-1] < 1.0 - 1e-14:
+            checkpoints.append(1.0)
+        dlam = min(opt.initial_step, opt.max_step)
+        prev: State | None = None
+        cuts = 0
+        while True:
+            if state.lam >= 1.0 - 1e-14:
+                self.stop_reason = f"target reached ({self.describe(state.lam)})"
+                return
+            if state.step >= opt.max_steps:
+                self.stop_reason = f"maximum number of steps ({opt.max_steps}) reached at {self.describe(state.lam)}"
+                return
+            nxt = next(c for c in checkpoints if c > state.lam + 1e-14)
+            lam_new = min(state.lam + dlam, nxt)
+            if nxt - lam_new < 1e-3 * dlam:
+                lam_new = nxt
+            step = lam_new - state.lam
+            # predictor
+            dR = self.path.derivative(state.evaluation)
+            r_ref = float(np.linalg.norm(step * dR))
+            if opt.predictor == "tangent":
+                self._factorized_at(state)
+                x_pred = state.x + step * self.solver.solve(-dR)
+            elif opt.predictor == "secant" and prev is not None and state.lam > prev.lam:
+                x_pred = state.x + (state.x - prev.x) * (step / (state.lam - prev.lam))
+            else:
+                x_pred = state.x
+            if self.path.prescribed_varies:
+                r_ref = float(np.linalg.norm(self.problem.evaluate(state.x, self.path.loads(lam_new),
+                                                                   tangent=False).residual))
+            res = self._newton(x_pred, lam_new, r_ref if r_ref > 0 else None)
+            self._fact_state = None
+            if res.converged:
+                cuts = 0
+                new = self._converged_state(State(
+                    state.step + 1, lam_new, res.x, res.evaluation, self.path.loads(lam_new), res.iterations,
+                    "load", self._negative() if res.iterations else None, res.records, arc=state.arc + step))
+                if new.iterations == 0:
+                    self._factorized_at(new)
+                if self._unit is None:
+                    self._set_scale(new, state)
+                prev, state = state, new
+                yield state
+                if opt.adaptive and res.iterations <= opt.easy_iterations:
+                    dlam = min(dlam * opt.grow, opt.max_step)
+                continue
+            # failure: cut
+            self.failed_attempts += 1
+            log.info("load step to %s failed (%s); cutting", self.describe(lam_new), res.reason)
+            cuts += 1
+            dlam = step * opt.cut
+            if opt.method == "auto" and cuts >= opt.switch_after_cuts and prev is not None:
+                log.info("switching to arc-length at %s", self.describe(state.lam))
+                yield from self._arclength(state, prev, dlam)
+                return
+            if dlam < opt.min_step:
+                self.stop_reason = (f"step below minimum at {self.describe(state.lam)}: the load step "
+                                    f"{step:.3g} failed ({res.reason})")
+                return
+
+    _unit: float | None = None
+
+    def _set_scale(self, new: State, old: State) -> None:
+        dlam = new.lam - old.lam
+        dx = float(np.linalg.norm(new.x - old.x))
+        self._unit = dx / dlam if dlam > 0 and dx > 0 else 1.0
+
+    def _norm2(self, dx, dlam):
+        U = self._unit or 1.0
+        return float(dx @ dx) / U**2 + dlam**2
+
+    def _arclength(self, state: State, prev: State | None, dlam_hint: float | None) -> Iterator[State]:
+        opt = self.opt
+        prob = self.problem
+        if self._unit is None:
+            v0 = self._tangent_direction(state)
+            self._unit = float(np.linalg.norm(v0)) or 1.0
+        U = self._unit
+        if prev is not None:
+            dl = 0.5 * math.sqrt(self._norm2(state.x - prev.x, state.lam - prev.lam))
+        else:
+            dl = math.sqrt(1.0 + 1.0) * (dlam_hint or opt.initial_step)
+        dl_max = math.sqrt(2.0) * opt.max_step
+        dl_min = opt.min_step
+        t_prev = None
+        if prev is not None:
+            t_prev = (state.x - prev.x, state.lam - prev.lam)
+        history = [state] if prev is None else [prev, state]
+        limit_seen_at = None
+        while True:
+            if state.step >= opt.max_steps:
+                self.stop_reason = f"maximum number of steps ({opt.max_steps}) reached at {self.describe(state.lam)}"
+                return
+            # tangent at the current state, oriented along the previous direction
+            v = self._tangent_direction(state)
+            nrm = math.sqrt(float(v @ v) / U**2 + 1.0)
+            tx, tl = v / nrm, 1.0 / nrm
+            if t_prev is not None:
+                dot = float(tx @ t_prev[0]) / U**2 + tl * t_prev[1]
+                if dot < 0:
+                    tx, tl = -tx, -tl
+            elif tl < 0:
+                tx, tl = -tx, -tl
+            # final exact step onto the target when the predictor would pass it
+            if tl > 0 and state.lam + dl * tl >= 1.0 and limit_seen_at is None:
+                lam_t = 1.0
+                r_ref = float(np.linalg.norm((lam_t - state.lam) * self.path.derivative(state.evaluation)))
+                x_pred = state.x + (lam_t - state.lam) * v
+                res = self._newton(x_pred, lam_t, r_ref or None)
+                self._fact_state = None
+                if res.converged:
+                    new = self._converged_state(State(
+                        state.step + 1, lam_t, res.x, res.evaluation, self.path.loads(lam_t), res.iterations,
+                        "load", self._negative() if res.iterations else None, res.records, arc=state.arc + dl))
+                    yield new
+                    self.stop_reason = f"target reached ({self.describe(lam_t)})"
+                    return
+                dl *= opt.cut
+                if dl < dl_min:
+                    self.stop_reason = f"step below minimum at {self.describe(state.lam)}: {res.reason}"
+                    return
+                continue
+            x_pred = state.x + dl * tx
+            lam_pred = state.lam + dl * tl
+            ok, x, lam, iters, recs, ev, reason = self._arc_corrector(x_pred, lam_pred, tx, tl, dl)
+            self._fact_state = None
+            if not ok:
+                self.failed_attempts += 1
+                dl *= opt.cut
+                log.info("arc-length step failed (%s); dl -> %.3g", reason, dl)
+                if dl < dl_min:
+                    self.stop_reason = (f"step below minimum at {self.describe(state.lam)}: the arc-length "
+                                        f"step failed ({reason})")
+                    return
+                continue
+            new = self._converged_state(State(state.step + 1, lam, x, ev, self.path.loads(lam), iters,
+                                              "arclength", self._negative(), recs, arc=state.arc + dl))
+            t_prev = (new.x - state.x, new.lam - state.lam)
+            history.append(new)
+            prev, state = state, new
+            yield state
+            # limit point: lam increased into the previous state and decreases now
+            if len(history) >= 3 and limit_seen_at is None:
+                a, b, c = history[-3], history[-2], history[-1]
+                if b.lam > a.lam and b.lam > c.lam:
+                    self.limit_points.append(self._refine_limit(a, b, c))
+                    limit_seen_at = state.step
+                    log.info("limit point at %s", self.describe(self.limit_points[-1].lam))
+            if limit_seen_at is not None and state.step - limit_seen_at >= opt.continue_after_limit:
+                lp = self.limit_points[-1]
+                self.stop_reason = (f"limit point at {self.describe(lp.lam)}; continued "
+                                    f"{state.step - limit_seen_at + 1} steps past it to {self.describe(state.lam)}")
+                return
+            if state.lam <= 0.0:
+                self.stop_reason = f"path returned to zero load after the limit point ({self.describe(state.lam)})"
+                return
+            # adapt the arc length
+            factor = math.sqrt(opt.target_iterations / max(iters, 1))
+            dl = min(max(dl * min(max(factor, 0.5), 2.0), dl_min), dl_max)
+
+    def _arc_corrector(self, x, lam, tx, tl, dl):
+        """Newton on R(x, lam) = 0 with the hyperplane constraint orthogonal
+        to the predictor direction (bordered solve with one factorization)."""
+        opt = self.opt.newton
+        U = self._unit or 1.0
+        recs = []
+        x0, lam0 = x.copy(), lam
+        r_ref = None
+        for it in range(opt.max_iter + 1):
+            t0 = time.perf_counter()
+            loads = self.path.loads(lam)
+            try:
+                ev = self.problem.evaluate(x, loads, tangent=True)
+            except FloatingPointError as exc:
+                return False, x, lam, it, recs, None, str(exc)
+            rec = IterationRecord(residual_norm=float(np.linalg.norm(ev.residual)),
+                                  assembly_s=time.perf_counter() - t0)
+            recs.append(rec)
+            self.records.append(rec)
+            rn = rec.residual_norm
+            if r_ref is None:
+                r_ref = max(rn, float(np.linalg.norm(dl * tl * self.path.derivative(ev))))
+            if not math.isfinite(rn):
+                return False, x, lam, it, recs, ev, "residual is not finite"
+            if rn <= max(opt.rtol * r_ref, opt.atol) and it > 0:
+                # the solver holds K at the previous iterate (next to the solution)
+                return True, x, lam, it, recs, ev, "converged"
+            if it == opt.max_iter:
+                break
+            t0 = time.perf_counter()
+            try:
+                self.solver.factorize(ev.tangent)
+            except Exception as exc:  # noqa: BLE001 - singular at an exact limit point
+                return False, x, lam, it, recs, ev, str(exc)
+            rec.factorization_s = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            ab = self.solver.solve(np.column_stack([-ev.residual, -self.path.derivative(ev)]))
+            rec.solve_s = time.perf_counter() - t0
+            a, b = ab[:, 0], ab[:, 1]
+            cons = float(tx @ (x - x0)) / U**2 + tl * (lam - lam0)
+            denom = tl + float(tx @ b) / U**2
+            if denom == 0 or not math.isfinite(denom):
+                return False, x, lam, it, recs, ev, "singular bordered system"
+            dlam = -(cons + float(tx @ a) / U**2) / denom
+            x = x + a + dlam * b
+            lam = lam + dlam
+        return False, x, lam, opt.max_iter, recs, ev, f"no convergence in {opt.max_iter} iterations"
+
+    def _unit_tangent(self, state: State, ref) -> tuple[np.ndarray, float]:
+        """Unit path tangent (scaled norm) at ``state``, oriented along ``ref``."""
+        U = self._unit or 1.0
+        v = self._tangent_direction(state)
+        nrm = math.sqrt(float(v @ v) / U**2 + 1.0)
+        tx, tl = v / nrm, 1.0 / nrm
+        if float(tx @ ref[0]) / U**2 + tl * ref[1] < 0:
+            tx, tl = -tx, -tl
+        return tx, tl
+
+    def _refine_limit(self, a: State, b: State, c: State, tol: float = 1e-7) -> LimitPoint:
+        """Locate the limit point between ``a`` and ``c`` as the state where the
+        load component of the path tangent vanishes (regula falsi on the
+        arc-length step from the bracketing state); falls back to a parabola
+        through ``a, b, c`` if a corrector fails."""
+        lp = self._locate(a, b, c)
+        ref = (c.x - a.x, c.lam - a.lam)
+        U = self._unit or 1.0
+        tangents = {id(S): self._unit_tangent(S, ref) for S in (a, b, c)}
+        tb = tangents[id(b)][1]
+        S0, S1 = (a, b) if tb < 0 else (b, c)
+        tx0, tl0 = tangents[id(S0)]
+        d_lo, f_lo = 0.0, tl0
+        d_hi = math.sqrt(self._norm2(S1.x - S0.x, S1.lam - S0.lam))
+        f_hi = tangents[id(S1)][1]
+        best = None
+        for _ in range(12):
+            if not (f_lo > 0 > f_hi):
+                break
+            d = d_lo - f_lo * (d_hi - d_lo) / (f_hi - f_lo)
+            ok, x, lam, iters, recs, ev, reason = self._arc_corrector(S0.x + d * tx0, S0.lam + d * tl0, tx0, tl0, d)
+            self._fact_state = None
+            if not ok:
+                break
+            N = self._converged_state(State(S0.step, lam, x, ev, self.path.loads(lam), iters, "limit",
+                                            self._negative(), recs, arc=S0.arc + d))
+            fN = self._unit_tangent(N, ref)[1]
+            best = N
+            if abs(fN) < tol:
+                break
+            if fN > 0:
+                d_lo, f_lo = d, fN
+            else:
+                d_hi, f_hi = d, fN
+        if best is not None:
+            lp.lam, lp.tau, lp.state = best.lam, best.arc, best
+        return lp
+
+    @staticmethod
+    def _locate(a: State, b: State, c: State) -> LimitPoint:
+        taus = (a.arc, b.arc, c.arc)
+        coef = np.polyfit(np.asarray(taus), np.asarray([a.lam, b.lam, c.lam]), 2)
+        if coef[0] < 0:
+            tau = -coef[1] / (2 * coef[0])
+            tau = min(max(tau, taus[0]), taus[2])
+            lam = float(np.polyval(coef, tau))
+        else:
+            tau, lam = taus[1], b.lam
+        return LimitPoint(lam=lam, tau=tau, states=(a, b, c), taus=taus)

@@ -1,0 +1,246 @@
+"""Sparse direct solvers behind one small interface.
+
+* :class:`PardisoSolver`: Intel MKL PARDISO (through the ``mkl_rt`` library
+  that pypardiso installs) in real symmetric indefinite mode (``mtype = -2``,
+  Bunch-Kaufman pivoting) on the upper triangle. The symbolic analysis
+  (ordering, symbolic factorization) runs once per sparsity structure and is
+  reused by every numeric factorization; the factorization's inertia (numbers
+  of positive and negative eigenvalues) is reported for stability checks.
+* :class:`ScipySolver`: SciPy's SuperLU on the full matrix (fallback when
+  MKL is not available). Reports only the sign of the determinant.
+
+``make_solver("auto")`` returns PARDISO when it loads, else SciPy.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import time
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ..errors import ConvergenceError
+
+log = logging.getLogger(__name__)
+
+
+class SolverTimings:
+    """Accumulated wall time (s) per phase and call counts."""
+
+    def __init__(self):
+        self.analysis = 0.0
+        self.factorization = 0.0
+        self.solve = 0.0
+        self.n_analysis = 0
+        self.n_factorization = 0
+        self.n_solve = 0
+
+    def as_dict(self) -> dict:
+        return dict(vars(self))
+
+
+class ScipySolver:
+    """SuperLU direct solver (full storage)."""
+
+    name = "scipy-superlu"
+    storage = "full"
+
+    def __init__(self):
+        self._lu = None
+        self.timings = SolverTimings()
+
+    def factorize(self, A: sp.spmatrix) -> None:
+        """LU-factorize the full square matrix ``A``."""
+        t0 = time.perf_counter()
+        try:
+            self._lu = spla.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A")
+        except RuntimeError as exc:
+            raise ConvergenceError(f"singular tangent matrix ({exc})") from None
+        self.timings.factorization += time.perf_counter() - t0
+        self.timings.n_factorization += 1
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """Solve with the last factorization."""
+        t0 = time.perf_counter()
+        x = self._lu.solve(np.asarray(b, dtype=float))
+        self.timings.solve += time.perf_counter() - t0
+        self.timings.n_solve += 1
+        return x
+
+    def inertia(self):
+        """Not available from SuperLU: ``None``."""
+        return None
+
+    def determinant_sign(self) -> int:
+        """Sign of det A from the LU factors and permutations."""
+        lu = self._lu
+        sign = np.prod(np.sign(lu.U.diagonal())) * np.prod(np.sign(lu.L.diagonal()))
+        sign *= _perm_sign(lu.perm_r) * _perm_sign(lu.perm_c)
+        return int(sign)
+
+
+def _perm_sign(perm: np.ndarray) -> int:
+    perm = np.asarray(perm).copy()
+    seen = np.zeros(len(perm), dtype=bool)
+    sign = 1
+    for i in range(len(perm)):
+        if not seen[i]:
+            j, length = i, 0
+            while not seen[j]:
+                seen[j] = True
+                j = perm[j]
+                length += 1
+            if length % 2 == 0:
+                sign = -sign
+    return sign
+
+
+def _load_mkl():
+    from pypardiso.pardiso_wrapper import PyPardisoSolver  # finds mkl_rt the way pypardiso does
+
+    return PyPardisoSolver().libmkl
+
+
+class PardisoSolver:
+    """MKL PARDISO, real symmetric indefinite, upper-triangular CSR input.
+
+    ``saddle_point=True`` turns on the symmetric weighted matching and scaling
+    that PARDISO recommends for matrices with zero diagonal blocks (the mixed
+    hybrid formulation with K = inf)."""
+
+    name = "mkl-pardiso"
+    storage = "upper"
+
+    def __init__(self, *, saddle_point: bool = False, threads: int | None = None):
+        lib = _load_mkl()
+        self._pardiso = lib.pardiso
+        pint = ctypes.POINTER(ctypes.c_int32)
+        self._pardiso.argtypes = [ctypes.POINTER(ctypes.c_int64), pint, pint, pint, pint, pint,
+                                  ctypes.c_void_p, pint, pint, pint, pint, pint, pint,
+                                  ctypes.c_void_p, ctypes.c_void_p, pint]
+        self._pardiso.restype = None
+        if threads is not None:
+            lib.MKL_Set_Num_Threads(ctypes.c_int(threads))
+        self.pt = np.zeros(64, dtype=np.int64)
+        self.iparm = np.zeros(64, dtype=np.int32)
+        ip = self.iparm
+        ip[0] = 1     # no solver defaults
+        ip[1] = 2     # METIS nested dissection ordering
+        ip[7] = 2     # iterative refinement steps (used after perturbed pivots)
+        ip[9] = 8     # pivot perturbation 1e-8
+        ip[10] = 1 if saddle_point else 0   # scaling
+        ip[12] = 1 if saddle_point else 0   # weighted matching
+        ip[17] = -1   # report nonzeros in the factors
+        ip[20] = 1    # Bunch-Kaufman pivoting
+        ip[23] = 1    # two-level parallel factorization
+        ip[34] = 1    # zero-based indexing
+        self.mtype = -2
+        self._structure = None
+        self._A = None
+        self.timings = SolverTimings()
+        self._inertia = None
+
+    def _call(self, phase: int, A: sp.csr_matrix, b: np.ndarray | None = None) -> np.ndarray | None:
+        n = A.shape[0]
+        nrhs = 1 if b is None or b.ndim == 1 else b.shape[1]
+        if b is None:
+            bb = np.zeros(n)
+            x = np.zeros(n)
+        else:
+            bb = np.asfortranarray(b, dtype=float)
+            x = np.zeros_like(bb)
+        err = ctypes.c_int32(0)
+        i32 = ctypes.c_int32
+        self._pardiso(self.pt.ctypes.data_as(ctypes.POINTER(ctypes.c_int64)),
+                      ctypes.byref(i32(1)), ctypes.byref(i32(1)), ctypes.byref(i32(self.mtype)),
+                      ctypes.byref(i32(phase)), ctypes.byref(i32(n)),
+                      A.data.ctypes.data, self._ia.ctypes.data_as(ctypes.POINTER(i32)),
+                      self._ja.ctypes.data_as(ctypes.POINTER(i32)), None, ctypes.byref(i32(nrhs)),
+                      self.iparm.ctypes.data_as(ctypes.POINTER(i32)), ctypes.byref(i32(0)),
+                      bb.ctypes.data, x.ctypes.data, ctypes.byref(err))
+        if err.value != 0:
+            msg = {-4: "zero pivot (singular matrix)", -2: "not enough memory", -3: "reordering problem",
+                   -1: "input inconsistent"}.get(err.value, "see the PARDISO documentation")
+            raise ConvergenceError(f"PARDISO phase {phase} failed with error {err.value}: {msg}")
+        return x
+
+    def factorize(self, A: sp.csr_matrix) -> None:
+        """Numeric factorization of the upper-triangular CSR ``A``; the
+        symbolic analysis is redone only when the sparsity structure changes."""
+        if A.dtype != np.float64:
+            A = A.astype(np.float64)
+        if not A.has_sorted_indices:
+            A.sort_indices()
+        key = (A.shape[0], A.nnz, hash(A.indptr.tobytes()), hash(A.indices.tobytes()))
+        if key != self._structure:
+            if self._structure is not None:
+                self._release()
+            self._ia = np.ascontiguousarray(A.indptr, dtype=np.int32)
+            self._ja = np.ascontiguousarray(A.indices, dtype=np.int32)
+            t0 = time.perf_counter()
+            self._call(11, A)
+            self.timings.analysis += time.perf_counter() - t0
+            self.timings.n_analysis += 1
+            self._structure = key
+        t0 = time.perf_counter()
+        self._A = A
+        self._call(22, A)
+        self.timings.factorization += time.perf_counter() - t0
+        self.timings.n_factorization += 1
+        self._inertia = (int(self.iparm[21]), int(self.iparm[22]), A.shape[0] - int(self.iparm[21]) - int(self.iparm[22]))
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        """Solve with the last factorization (``b`` of shape (n,) or (n, k))."""
+        t0 = time.perf_counter()
+        x = self._call(33, self._A, np.asarray(b, dtype=float))
+        self.timings.solve += time.perf_counter() - t0
+        self.timings.n_solve += 1
+        return np.ascontiguousarray(x)
+
+    def inertia(self):
+        """``(positive, negative, zero)`` eigenvalue counts of the last factorized matrix."""
+        return self._inertia
+
+    def determinant_sign(self) -> int:
+        """Sign of det A from the inertia."""
+        pos, neg, zero = self._inertia
+        return 0 if zero else (-1 if neg % 2 else 1)
+
+    def _release(self):
+        if self._A is not None:
+            try:
+                self._call(-1, self._A)
+            except ConvergenceError:
+                pass
+
+    def __del__(self):
+        try:
+            self._release()
+        except Exception:  # noqa: BLE001 - interpreter shutdown
+            pass
+
+
+def pardiso_available() -> bool:
+    """True when MKL PARDISO can be loaded."""
+    try:
+        _load_mkl()
+        return True
+    except Exception:  # noqa: BLE001
+        return False
+
+
+def make_solver(name: str = "auto", *, saddle_point: bool = False):
+    """Create a linear solver: ``"pardiso"``, ``"scipy"`` or ``"auto"``
+    (PARDISO when available)."""
+    if name == "auto":
+        name = "pardiso" if pardiso_available() else "scipy"
+        if name == "scipy":
+            log.warning("MKL PARDISO not available; falling back to SciPy SuperLU (slower)")
+    if name == "pardiso":
+        return PardisoSolver(saddle_point=saddle_point)
+    if name == "scipy":
+        return ScipySolver()
+    raise ValueError(f"unknown linear solver {name!r}; allowed: auto, pardiso, scipy")

@@ -1,0 +1,175 @@
+"""Newton's method with a consistent tangent and a backtracking line search.
+
+Convergence: ``||r|| <= rtol * r_ref`` (``r_ref`` the residual norm at the
+start of the load step, i.e. the out-of-balance force of the increment) or
+``||r|| <= atol``. The line search accepts a step that lowers the total
+energy (Armijo) or the residual norm (needed near convergence where the
+energy's round-off exceeds its decrease, physics.md 9); for saddle-point
+systems (mixed hybrid) only the residual norm is used.
+
+Each iteration assembles residual and tangent in one pass. When the
+convergence history predicts that the next iterate will meet the tolerance
+(quadratic extrapolation), only the residual is assembled there, so a
+converged step does not pay for an unused tangent.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..errors import ConvergenceError
+from ..fem.problem import Evaluation
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class NewtonOptions:
+    """Newton controls: relative and absolute residual tolerances (N),
+    iteration limit, line search switch and limits."""
+
+    rtol: float = 1e-8
+    atol: float = 0.0
+    max_iter: int = 30
+    line_search: bool = True
+    max_backtracks: int = 8
+    divergence_factor: float = 1e10
+
+
+@dataclass
+class IterationRecord:
+    """Per-iteration diagnostics: residual norm before the update, times (s)."""
+
+    residual_norm: float
+    assembly_s: float
+    factorization_s: float = 0.0
+    solve_s: float = 0.0
+    step_length: float = 1.0
+
+
+@dataclass
+class NewtonResult:
+    """Outcome of :func:`newton`."""
+
+    x: np.ndarray
+    converged: bool
+    iterations: int
+    reason: str
+    evaluation: Evaluation | None
+    records: list[IterationRecord] = field(default_factory=list)
+
+    @property
+    def residual_norms(self) -> list[float]:
+        return [r.residual_norm for r in self.records]
+
+
+def observed_order(norms: list[float]) -> float | None:
+    """Estimated convergence order ``log(r_k+1/r_k) / log(r_k/r_k-1)`` from the
+    last three residual norms (``None`` if fewer are available)."""
+    r = [v for v in norms if v > 0]
+    if len(r) < 3:
+        return None
+    a, b, c = r[-3], r[-2], r[-1]
+    if not (a > b > c) or a == b:
+        return None
+    return math.log(c / b) / math.log(b / a)
+
+
+def newton(evaluate: Callable[[np.ndarray, bool], Evaluation], x0: np.ndarray, solver, *,
+           options: NewtonOptions | None = None, r_ref: float | None = None,
+           saddle: bool = False, first: Evaluation | None = None) -> NewtonResult:
+    """Solve ``R(x) = 0`` from ``x0``.
+
+    ``evaluate(x, tangent)`` returns an :class:`~deafem.fem.problem.Evaluation`;
+    ``solver`` is a linear solver of :mod:`deafem.solve.linear`. ``r_ref`` is
+    the reference residual norm for the relative tolerance (default: the
+    residual at ``x0``); ``first`` may pass an evaluation at ``x0`` with tangent
+    already assembled."""
+    opt = options or NewtonOptions()
+    x = np.array(x0, dtype=float)
+    records: list[IterationRecord] = []
+    t0 = time.perf_counter()
+    try:
+        ev = first if first is not None and first.tangent is not None else evaluate(x, True)
+    except FloatingPointError as exc:
+        return NewtonResult(x, False, 0, f"invalid start state ({exc})", None, records)
+    t_asm = time.perf_counter() - t0
+    rn = float(np.linalg.norm(ev.residual))
+    ref = rn if r_ref is None else r_ref
+    tol = max(opt.rtol * ref, opt.atol)
+    norms = [rn]
+    for it in range(opt.max_iter + 1):
+        rec = IterationRecord(residual_norm=rn, assembly_s=t_asm)
+        records.append(rec)
+        if not math.isfinite(rn):
+            return NewtonResult(x, False, it, "residual is not finite", ev, records)
+        if rn <= tol:
+            return NewtonResult(x, True, it, "converged", ev, records)
+        if it == opt.max_iter:
+            break
+        if rn > opt.divergence_factor * max(ref, 1e-300):
+            return NewtonResult(x, False, it, f"diverged (|r| = {rn:.3e} N)", ev, records)
+        if ev.tangent is None:
+            t0 = time.perf_counter()
+            ev = evaluate(x, True)
+            rec.assembly_s += time.perf_counter() - t0
+        t0 = time.perf_counter()
+        try:
+            solver.factorize(ev.tangent)
+        except ConvergenceError as exc:
+            return NewtonResult(x, False, it, str(exc), ev, records)
+        rec.factorization_s = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        dx = solver.solve(-ev.residual)
+        rec.solve_s = time.perf_counter() - t0
+        if not np.all(np.isfinite(dx)):
+            return NewtonResult(x, False, it, "linear solve returned non-finite values", ev, records)
+        # predict whether the next iterate converges (quadratic model) -> skip its tangent
+        want_tangent = True
+        if len(norms) >= 2 and norms[-2] > 0:
+            q = norms[-1] / norms[-2]
+            if q < 0.5 and norms[-1] * q * q < 0.1 * tol:
+                want_tangent = False
+        g0 = float(ev.residual @ dx)
+        alpha, accepted, t_ls = 1.0, False, 0.0
+        for _ in range(opt.max_backtracks + 1):
+            t1 = time.perf_counter()
+            try:
+                ev_t = evaluate(x + alpha * dx, want_tangent and alpha == 1.0)
+            except FloatingPointError:
+                t_ls += time.perf_counter() - t1
+                alpha *= 0.5
+                continue
+            t_ls += time.perf_counter() - t1
+            rn_t = float(np.linalg.norm(ev_t.residual))
+            if not opt.line_search or not math.isfinite(rn_t):
+                accepted = math.isfinite(rn_t)
+                break
+            if rn_t < rn:
+                accepted = True
+                break
+            if not saddle and g0 < 0 and ev_t.energy <= ev.energy + 1e-4 * alpha * g0:
+                accepted = True
+                break
+            if not saddle and g0 < 0:
+                denom = 2.0 * (ev_t.energy - ev.energy - g0 * alpha)
+                a_new = -g0 * alpha * alpha / denom if denom > 0 else 0.5 * alpha
+                alpha = min(max(a_new, 0.1 * alpha), 0.5 * alpha)
+            else:
+                alpha *= 0.5
+        if not accepted:
+            return NewtonResult(x, False, it + 1, "line search found no decrease", ev, records)
+        rec.step_length = alpha
+        x = x + alpha * dx
+        ev = ev_t  # without a tangent when backtracked or predicted converged: assembled on demand
+        t_asm = t_ls
+        rn = float(np.linalg.norm(ev.residual))
+        norms.append(rn)
+    return NewtonResult(x, False, opt.max_iter, f"no convergence in {opt.max_iter} iterations "
+                        f"(|r| = {rn:.3e} N, tolerance {tol:.3e} N)", ev, records)

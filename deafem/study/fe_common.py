@@ -1,0 +1,96 @@
+"""Pieces every FE study kind uses: solver set-up from the config, Newton
+statistics, per-step progress bar and VTU states."""
+
+from __future__ import annotations
+
+import numpy as np
+from tqdm import tqdm
+
+from ..config.fe import SolverConfig
+from ..fem.problem import Problem
+from ..fem.space import HexSpace
+from ..solve.continuation import ContinuationOptions
+from ..solve.linear import make_solver
+from ..solve.newton import NewtonOptions
+
+
+def make_linear_solver(cfg: SolverConfig, problem: Problem):
+    """Linear solver for ``problem`` (symmetric storage must match)."""
+    solver = make_solver(cfg.linear_solver, saddle_point=problem.n_p > 0)
+    want_upper = solver.storage == "upper"
+    if want_upper != problem.symmetric:
+        raise RuntimeError("problem storage does not match the linear solver")
+    return solver
+
+
+def storage_is_upper(cfg: SolverConfig) -> bool:
+    """Whether the chosen linear solver takes the upper triangle (PARDISO)."""
+    from ..solve.linear import pardiso_available
+
+    if cfg.linear_solver == "pardiso":
+        return True
+    if cfg.linear_solver == "scipy":
+        return False
+    return pardiso_available()
+
+
+def continuation_options(cfg: SolverConfig, checkpoints: list[float], *, initial_step: float | None = None,
+                         method: str | None = None) -> ContinuationOptions:
+    """Continuation controls from the solver config."""
+    first = checkpoints[0] if checkpoints else cfg.max_step
+    return ContinuationOptions(
+        method=method or cfg.method, checkpoints=list(checkpoints),
+        initial_step=min(initial_step or first, cfg.max_step), min_step=cfg.min_step, max_step=cfg.max_step,
+        adaptive=cfg.adaptive, continue_after_limit=cfg.continue_after_limit, max_steps=cfg.max_steps,
+        predictor=cfg.predictor, newton=NewtonOptions(rtol=cfg.rtol, max_iter=cfg.max_iterations))
+
+
+def equal_field_checkpoints(steps: int) -> list[float]:
+    """Load factors ``lam = (k/n)^2`` of ``n`` equal field increments (the
+    load factor is linear in the field squared)."""
+    return [((k + 1) / steps) ** 2 for k in range(steps)]
+
+
+def newton_statistics(records) -> dict:
+    """Totals and means of the Newton iterations' phase times (s)."""
+    n = sum(1 for r in records if r.factorization_s > 0)
+    asm = sum(r.assembly_s for r in records)
+    fac = sum(r.factorization_s for r in records)
+    sol = sum(r.solve_s for r in records)
+    return {"newton_iterations": n, "assembly_s": asm, "factorization_s": fac, "solve_s": sol,
+            "assembly_per_iteration_s": asm / n if n else None,
+            "linear_solve_per_iteration_s": (fac + sol) / n if n else None}
+
+
+class StepProgress:
+    """A tqdm bar over the load factor (0..1) showing the current field."""
+
+    def __init__(self, enabled: bool, desc: str):
+        self.bar = tqdm(total=1000, desc=desc, disable=not enabled, unit="‰", leave=False,
+                        bar_format="{l_bar}{bar}| {postfix}")
+        self.last = 0
+
+    def update(self, lam: float, text: str) -> None:
+        v = int(round(1000 * min(max(lam, 0.0), 1.0)))
+        if v > self.last:
+            self.bar.update(v - self.last)
+            self.last = v
+        self.bar.set_postfix_str(text)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def vertex_point_data(space: HexSpace, u: np.ndarray) -> dict[str, np.ndarray]:
+    """Point data at the mesh vertices: displacement (m)."""
+    return {"displacement_m": space.vertex_displacement(u)}
+
+
+def region_ids(space: HexSpace, regions) -> tuple[np.ndarray, dict[str, int]]:
+    """Integer region id per element and the name -> id map."""
+    ids = np.zeros(space.nel, dtype=np.int32)
+    names = {}
+    for k, r in enumerate(regions):
+        ids[np.asarray(r.elements)] = k
+        names[r.name] = k
+    return ids, names

@@ -1,0 +1,280 @@
+"""Study kind ``homogeneous``: a block with three symmetry planes and the
+nominal field through the thickness (physics.md 5.1-5.3).
+
+Modes: ``equibiaxial`` (lateral faces free, optional equibiaxial dead-load
+prestretch applied before the field) and ``uniaxial_constrained`` (the
+stretch along y held at 1). With ``active_fraction = beta < 1`` the block is
+a laminate: an active layer of thickness ``beta Lz`` under a passive cover.
+
+The run follows the path by continuation (arc-length through the pull-in
+limit point) and compares every state with the closed form of the same
+model (:mod:`deafem.analytic.homogeneous`: compressible for finite K, the
+incompressible formula for K = inf).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import Literal
+
+import numpy as np
+import skfem
+from pydantic import Field, model_validator
+
+from ..analytic import homogeneous as cf
+from ..config.base import Length, StrictModel
+from ..config.fe import ElastomerConfig, FieldRamp, OutputConfig, SolverConfig
+from ..fem.boundary import dead_traction_load, face_facets
+from ..fem.problem import Loads, Problem, Region
+from ..fem.space import HexSpace
+from ..results.run_folder import RunFolder
+from ..results.vtu import VtuSeries
+from ..solve.continuation import Continuation, LoadPath
+from .fe_common import (StepProgress, continuation_options, equal_field_checkpoints, make_linear_solver,
+                        newton_statistics, region_ids, storage_is_upper, vertex_point_data)
+
+log = logging.getLogger(__name__)
+
+
+class Block(StrictModel):
+    """The block: edge lengths (m; "1 mm" accepted), elements per direction,
+    and the active fraction of the thickness (``beta``; the rest is a passive
+    cover on top)."""
+
+    size: tuple[Length, Length, Length] = (1e-3, 1e-3, 1e-3)
+    elements: tuple[int, int, int] = (1, 1, 2)
+    active_fraction: float = Field(1.0, gt=0.0, le=1.0)
+
+    @model_validator(mode="after")
+    def _check(self):
+        if min(self.size) <= 0:
+            raise ValueError(f"block edge lengths must be positive, got {self.size}")
+        if min(self.elements) < 1:
+            raise ValueError(f"elements per direction must be >= 1, got {self.elements}")
+        if self.active_fraction < 1.0 and self.elements[2] < 2:
+            raise ValueError("a laminate (active_fraction < 1) needs at least 2 elements through the thickness")
+        return self
+
+
+class Loading(StrictModel):
+    """Mode, optional equibiaxial prestretch (dead load, applied first) and the field ramp."""
+
+    mode: Literal["equibiaxial", "uniaxial_constrained"] = "equibiaxial"
+    prestretch: float = Field(1.0, ge=1.0, le=10.0)
+    field: FieldRamp
+
+    @model_validator(mode="after")
+    def _check(self):
+        if self.prestretch != 1.0 and self.mode != "equibiaxial":
+            raise ValueError("prestretch is only defined for mode = 'equibiaxial'")
+        return self
+
+
+class Config(StrictModel):
+    """A ``homogeneous`` study."""
+
+    kind: Literal["homogeneous"]
+    name: str | None = None
+    description: str = ""
+    material: ElastomerConfig = ElastomerConfig()
+    block: Block = Block()
+    loading: Loading
+    solver: SolverConfig = SolverConfig()
+    output: OutputConfig = OutputConfig()
+
+
+COLUMNS = ["step", "field_V_per_m", "true_field_V_per_m", "stretch_1", "stretch_2", "stretch_3",
+           "closed_form_field_V_per_m", "field_error_rel", "closed_form_stretch_1", "stretch_error_rel",
+           "newton_iterations", "negative_eigenvalues", "method",
+           "energy_J", "mechanical_energy_J", "electric_energy_J"]
+
+
+def build(cfg: Config):
+    """Mesh, space, regions, constraints and loads of the study."""
+    Lx, Ly, Lz = cfg.block.size
+    nx, ny, nz = cfg.block.elements
+    beta = cfg.block.active_fraction
+    if beta < 1.0:
+        na = max(1, int(round(nz * beta)))
+        na = min(na, nz - 1)
+        zs = np.concatenate([np.linspace(0, beta * Lz, na + 1), np.linspace(beta * Lz, Lz, nz - na + 1)[1:]])
+    else:
+        zs = np.linspace(0, Lz, nz + 1)
+    mesh = skfem.MeshHex.init_tensor(np.linspace(0, Lx, nx + 1), np.linspace(0, Ly, ny + 1), zs)
+    space = HexSpace(mesh, cfg.solver.element)
+    zc = mesh.p[2, mesh.t].mean(axis=0)
+    active = np.nonzero(zc < beta * Lz)[0]
+    passive = np.nonzero(zc >= beta * Lz)[0]
+    mat = cfg.material.material("VHB")
+    regions = [Region("active", active, mat, cfg.solver.formulation, channel="field")]
+    if len(passive):
+        regions.append(Region("cover", passive, mat, cfg.solver.formulation))
+    tol = 1e-9 * max(Lx, Ly, Lz)
+    fixed = [space.dofs_of(space.nodes_where(lambda x, y, z: np.abs(x) < tol), [0]),
+             space.dofs_of(space.nodes_where(lambda x, y, z: np.abs(y) < tol), [1]),
+             space.dofs_of(space.nodes_where(lambda x, y, z: np.abs(z) < tol), [2])]
+    if cfg.loading.mode == "uniaxial_constrained":
+        fixed.append(space.dofs_of(space.nodes_where(lambda x, y, z: np.abs(y - Ly) < tol), [1]))
+    fixed = np.unique(np.concatenate(fixed))
+    dead = None
+    t_pre = 0.0
+    if cfg.loading.prestretch != 1.0:
+        t_pre = cf.equibiaxial_prestress(cfg.loading.prestretch, cfg.material.mu, cfg.material.K,
+                                         mat.dielectric.eps, beta)
+        fx = face_facets(space, lambda x, y, z: np.abs(x - Lx) < tol)
+        fy = face_facets(space, lambda x, y, z: np.abs(y - Ly) < tol)
+        dead = dead_traction_load(space, fx, (t_pre, 0, 0)) + dead_traction_load(space, fy, (0, t_pre, 0))
+    problem = Problem(space, regions, fixed, dead_load=dead, symmetric=storage_is_upper(cfg.solver))
+    faces = {
+        "x": space.nodes_where(lambda x, y, z: np.abs(x - Lx) < tol),
+        "y": space.nodes_where(lambda x, y, z: np.abs(y - Ly) < tol),
+        "z": space.nodes_where(lambda x, y, z: np.abs(z - Lz) < tol),
+    }
+    return space, regions, problem, faces, t_pre
+
+
+def stretches(space: HexSpace, problem: Problem, state, faces, size) -> tuple[float, float, float]:
+    """Mean stretches of the block from the displacement of its far faces."""
+    u, _ = problem.expand(state.x, state.loads.prescribed)
+    U = u.reshape(-1, 3)
+    return tuple(1.0 + float(U[faces[k], i].mean()) / size[i] for i, k in enumerate("xyz"))
+
+
+def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
+    """Run the study into ``folder``; return the summary (SI units)."""
+    mu, K = cfg.material.mu, cfg.material.K
+    beta = cfg.block.active_fraction
+    mode = cfg.loading.mode
+    space, regions, problem, faces, t_pre = build(cfg)
+    eps = regions[0].material.dielectric.eps
+    E_t = cfg.loading.field.to
+    solver = make_linear_solver(cfg.solver, problem)
+    table = folder.table("data.csv", COLUMNS)
+    vtu = None
+    if cfg.output.vtu:
+        ids, names = region_ids(space, regions)
+        vtu = VtuSeries(folder.fields, space.mesh, cell_data={"region_id": ids})
+        folder.write_json("fields/regions.json", names)
+
+    # stage 1: prestretch by the dead load (no field), load control
+    x0 = None
+    if t_pre:
+        pre = Continuation(problem, LoadPath(Loads(traction=0.0), Loads(traction=1.0)), solver,
+                           continuation_options(cfg.solver, [1.0], initial_step=0.25, method="load"))
+        last = None
+        for last in pre.run():
+            pass
+        if last is None or last.lam < 1.0:
+            return {"stop_reason": f"prestretch stage failed: {pre.stop_reason}", "limit_point": None}
+        x0 = last.x
+    path = LoadPath(Loads(s={"field": 0.0}, traction=1.0 if t_pre else 0.0),
+                    Loads(s={"field": E_t**2}, traction=1.0 if t_pre else 0.0))
+    describe = lambda lam: f"field {path.field(lam, 'field') / 1e6:.5g} MV/m"
+    opts = continuation_options(cfg.solver, equal_field_checkpoints(cfg.loading.field.steps))
+    cont = Continuation(problem, path, solver, opts, describe=describe)
+    bar = StepProgress(progress, f"{cfg.name or 'homogeneous'}")
+    states = []
+    rows = []
+    lam_start = cf.stretch_at_field(0.0, mode, mu, K, eps, beta, t_pre)
+    for state in cont.run(x0):
+        E = path.field(state.lam, "field")
+        l1, l2, l3 = stretches(space, problem, state, faces, cfg.block.size)
+        E_cf = float(cf.field_of_stretch(l1, mode, mu, K, eps, beta, t_pre)[0])
+        lam_cf = cf.stretch_at_field(E, mode, mu, K, eps, beta, t_pre, lam_start=lam_start)
+        err = abs(l1 - lam_cf) / lam_cf if math.isfinite(lam_cf) else float("nan")
+        # thickness stretch of the active layer: the true field is E0 / lam3_active
+        l3a = l3 if beta == 1.0 else _active_thickness_stretch(space, problem, state, beta * cfg.block.size[2])
+        ev = state.evaluation
+        row = {"step": state.step, "field_V_per_m": E, "true_field_V_per_m": E / l3a,
+               "stretch_1": l1, "stretch_2": l2, "stretch_3": l3,
+               "closed_form_field_V_per_m": E_cf,
+               "field_error_rel": abs(E - E_cf) / E_cf if E_cf > 0 else float("nan"),
+               "closed_form_stretch_1": lam_cf, "stretch_error_rel": err,
+               "newton_iterations": state.iterations,
+               "negative_eigenvalues": -1 if state.n_negative is None else state.n_negative,
+               "method": state.method, "energy_J": ev.energy,
+               "mechanical_energy_J": ev.energy_parts["mechanical"],
+               "electric_energy_J": ev.energy_parts["electric"]}
+        table.append(row)
+        rows.append(row)
+        states.append(state)
+        if vtu is not None and state.step % cfg.output.vtu_every == 0:
+            u, _ = problem.expand(state.x, state.loads.prescribed)
+            vtu.write(E, vertex_point_data(space, u))
+        bar.update(state.lam, f"{describe(state.lam)}, stretch {l1:.5f}")
+    bar.close()
+    # limit point and comparison with the closed form
+    lim_cf = cf.limit_point(mode, mu, K, eps, beta, t_pre)
+    lim = None
+    if cont.limit_points:
+        lp = cont.limit_points[0]
+        if lp.state is not None:
+            stretch_lp = stretches(space, problem, lp.state, faces, cfg.block.size)[0]
+            how = "refined: converged state where the path tangent's field component vanishes"
+        else:
+            idx = [states.index(s) for s in lp.states]
+            stretch_lp = lp.interpolate([rows[i]["stretch_1"] for i in idx])
+            how = "parabola through the three states around the maximum"
+        lim = {"field_V_per_m": path.field(lp.lam, "field"), "stretch": stretch_lp, "located_by": how}
+    summary = {
+        "stop_reason": cont.stop_reason,
+        "limit_point": lim,
+        "closed_form_limit_point": None if lim_cf is None else {"field_V_per_m": lim_cf[0], "stretch": lim_cf[1]},
+        "closed_form_model": "incompressible" if not math.isfinite(K) else "compressible (same K as FE)",
+        "units": {"field": "V/m", "stretch": "1", "energy": "J", "time": "s"},
+        "mode": mode, "active_fraction": beta, "prestress_Pa": t_pre,
+        "dofs": problem.n, "elements": space.nel, "element": space.element,
+        "formulation": cfg.solver.formulation, "linear_solver": solver.name,
+        "steps": len(states) - 1, "failed_attempts": cont.failed_attempts,
+        "timing": newton_statistics(cont.records),
+    }
+    if lim is not None and lim_cf is not None:
+        summary["limit_point_error_rel"] = {
+            "field": abs(lim["field_V_per_m"] - lim_cf[0]) / lim_cf[0],
+            "stretch": abs(lim["stretch"] - lim_cf[1]) / lim_cf[1]}
+    # stable branch (up to the limit state) below 95 % of the closed-form limit field
+    E_lim = lim_cf[0] if lim_cf is not None else math.inf
+    b_step = cont.limit_points[0].states[1].step if cont.limit_points else math.inf
+    errs = [r["stretch_error_rel"] for r in rows
+            if r["step"] <= b_step and r["field_V_per_m"] <= 0.95 * E_lim and math.isfinite(r["stretch_error_rel"])]
+    summary["max_stretch_error_rel_below_95pct_limit"] = max(errs) if errs else None
+    ferr = [r["field_error_rel"] for r in rows if r["step"] > 0 and math.isfinite(r["field_error_rel"])]
+    summary["max_field_error_rel_along_path"] = max(ferr) if ferr else None
+    if cfg.output.plots and rows:
+        _plot(folder, rows, mode, mu, K, eps, beta, t_pre, lim, lim_cf)
+    return summary
+
+
+def _active_thickness_stretch(space, problem, state, z_interface):
+    u, _ = problem.expand(state.x, state.loads.prescribed)
+    U = u.reshape(-1, 3)
+    nodes = space.nodes_where(lambda x, y, z: np.abs(z - z_interface) < 1e-9 * z_interface)
+    return 1.0 + float(U[nodes, 2].mean()) / z_interface
+
+
+def _plot(folder, rows, mode, mu, K, eps, beta, t_pre, lim, lim_cf):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    l_fe = np.array([r["stretch_1"] for r in rows])
+    E_fe = np.array([r["field_V_per_m"] for r in rows]) / 1e6
+    lam = np.linspace(l_fe.min(), max(l_fe.max(), 1.0001 * l_fe.min()) * 1.02, 200)
+    E_cf = cf.field_of_stretch(lam, mode, mu, K, eps, beta, t_pre) / 1e6
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    ax.plot(E_cf, lam, "-", color="0.6", lw=2, label="closed form")
+    ax.plot(E_fe, l_fe, "o", ms=4, color="k", label="FE (continuation)")
+    if lim is not None:
+        ax.plot(lim["field_V_per_m"] / 1e6, lim["stretch"], "r*", ms=12, label="limit point (FE)")
+    if lim_cf is not None:
+        ax.axvline(lim_cf[0] / 1e6, color="r", lw=0.8, ls="--", label="closed-form pull-in")
+    ax.set_xlabel("nominal field E0 (MV/m = kV/mm)")
+    ax.set_ylabel("in-plane stretch lambda_1 (-)")
+    ax.set_title(f"homogeneous {mode}, beta = {beta:g}")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(folder.plots / "stretch_vs_field.png", dpi=130)
+    plt.close(fig)
