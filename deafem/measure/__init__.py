@@ -1,1 +1,11 @@
-"""deafem.measure"""
+"""deafem.measure: measurements on deformed states (SI units)."""
+
+from .curvature import (CentrelineMeasures, CircleFit, centreline_fit_curvature, centreline_measures,
+                        circle_arc_length, fit_circle, partial_circle_curvature, partial_circle_from_points,
+                        polyline_length, subtended_angle, tip_point_curvature)
+
+__all__ = [
+    "CentrelineMeasures", "CircleFit", "centreline_fit_curvature", "centreline_measures",
+    "circle_arc_length", "fit_circle", "partial_circle_curvature", "partial_circle_from_points",
+    "polyline_length", "subtended_angle", "tip_point_curvature",
+]
