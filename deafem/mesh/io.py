@@ -197,7 +197,8 @@ def _collect(m: meshio.Mesh, meta: dict | None, types, dim: int):
         data = np.asarray(block.data)[:, :8 if dim == 3 else 4]
         tags = _cell_tags(m, meta, b)
         if tags is not None:
-            nm = np.array([id_names.get(int(t), "") for t in tags], dtype=object)
+            uniq, inv = np.unique(tags, return_inverse=True)
+            nm = np.array([id_names.get(int(u), "") for u in uniq] + [""], dtype=object)[inv.ravel()]
         else:
             nm = np.full(len(data), "", dtype=object)
         conn.append(data)
@@ -255,12 +256,6 @@ def _match_facets(mesh: skfem.MeshHex, quads: np.ndarray) -> np.ndarray:
     return out
 
 
-def _canonical_region(name: str) -> str:
-    if name == "stiffener":
-        return "stiffener_0"
-    return name
-
-
 def plate_mesh_from_meshio(m: meshio.Mesh, *, scale: float = 1.0, infer_boundaries: bool = True,
                            shift_to_origin: bool = False, source: str = "meshio") -> PlateMesh:
     """Build a :class:`PlateMesh` from a tagged meshio mesh (see the module
@@ -272,9 +267,11 @@ def plate_mesh_from_meshio(m: meshio.Mesh, *, scale: float = 1.0, infer_boundari
     for name, idx in hsets.items():
         unset = hnames[idx] == ""
         hnames[idx[unset]] = name
-    hnames = np.array([_canonical_region(str(n)) for n in hnames], dtype=object)
+    hnames = np.where(hnames == "stiffener", "stiffener_0", hnames).astype(object)
     allowed = set(BASE_REGIONS)
-    bad = sorted({n for n in hnames if n not in allowed and not str(n).startswith("stiffener_")})
+    present = {str(n) for n in np.unique(hnames.astype(str))}
+    bad = sorted(n for n in present if n not in allowed
+                 and not (n.startswith("stiffener_") and n[len("stiffener_"):].isdigit()))
     if bad:
         untagged = "" in bad
         names = [b for b in bad if b]
@@ -285,7 +282,7 @@ def plate_mesh_from_meshio(m: meshio.Mesh, *, scale: float = 1.0, infer_boundari
             msg.append(f"unknown region names {names}")
         raise MeshError(f"{source}: " + "; ".join(msg) +
                         "; every element needs one of: active, cover, border, stiffener, stiffener_<k>")
-    if "active" not in set(hnames):
+    if "active" not in present:
         raise MeshError(f"{source}: no element is tagged 'active' (the field would act nowhere)")
 
     used = np.unique(hexes)

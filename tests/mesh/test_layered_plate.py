@@ -230,3 +230,14 @@ def test_short_strips_are_centred_and_meshed_with_lines_at_their_ends():
     xs = np.unique(pm.mesh.p[0])
     assert np.min(np.abs(xs - 5 * MM)) < 1e-15 and np.min(np.abs(xs - 20 * MM)) < 1e-15
     assert pm.region_volumes()["stiffener_0"] == pytest.approx(15 * MM * 1.5 * MM * 50e-6, rel=1e-12)
+
+
+def test_no_stiffener_and_no_border():
+    pm = build_layered_plate(stiffeners={"kind": "none"}, active_length="25 mm", active_width="25 mm")
+    assert len(pm.regions["border"]) == 0 and len(pm.regions["stiffener"]) == 0
+    assert not any(k.startswith("stiffener_") for k in pm.regions)
+    assert pm.z_mid == pytest.approx(4 * T) and pm.layers[-1].name == "cover_top"
+    assert pm.half
+    v = pm.region_volumes()
+    assert v["active"] == pytest.approx(25 * MM * 12.5 * MM * 6 * T, rel=1e-12)
+    assert pm.centreline_location()[2]

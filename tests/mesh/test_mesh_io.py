@@ -132,6 +132,10 @@ def test_user_mesh_errors(tmp_path):
     unnamed.field_data["electrode"] = unnamed.field_data.pop("active")
     with pytest.raises(MeshError, match="unknown region names \\['electrode'\\]"):
         plate_mesh_from_meshio(unnamed)
+    badname = _user_mesh_from(pm, 1.0)
+    badname.field_data["stiffener_top"] = badname.field_data.pop("stiffener")
+    with pytest.raises(MeshError, match="stiffener_top"):
+        plate_mesh_from_meshio(badname)
     shifted = _user_mesh_from(pm, 1.0)
     shifted.points[:, 0] += 1.0
     with pytest.raises(MeshError, match="shift_to_origin"):
