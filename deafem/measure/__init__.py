@@ -2,10 +2,10 @@
 
 from .curvature import (CentrelineMeasures, CircleFit, centreline_fit_curvature, centreline_measures,
                         circle_arc_length, fit_circle, partial_circle_curvature, partial_circle_from_points,
-                        polyline_length, subtended_angle, tip_point_curvature)
+                        plate_centreline_measures, polyline_length, subtended_angle, tip_point_curvature)
 
 __all__ = [
     "CentrelineMeasures", "CircleFit", "centreline_fit_curvature", "centreline_measures",
-    "circle_arc_length", "fit_circle", "partial_circle_curvature", "partial_circle_from_points",
+    "circle_arc_length", "fit_circle", "partial_circle_curvature", "partial_circle_from_points", "plate_centreline_measures",
     "polyline_length", "subtended_angle", "tip_point_curvature",
 ]

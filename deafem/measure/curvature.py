@@ -212,3 +212,15 @@ def centreline_measures(reference, displacement) -> CentrelineMeasures:
         fit_curvature=fit_all.curvature, fit_curvature_middle=fit_mid.curvature,
         tip_u_x=float(u[-1, 0] - u[0, 0]), tip_u_z=float(u[-1, 2] - u[0, 2]),
     )
+
+
+def plate_centreline_measures(plate, vertex_displacement) -> CentrelineMeasures:
+    """:func:`centreline_measures` of a plate mesh: ``plate`` is a
+    :class:`~deafem.mesh.PlateMesh` (its ``centreline_nodes()`` and vertex
+    coordinates ``mesh.p`` are used), ``vertex_displacement`` the displacement of
+    every mesh vertex, shape (n_vertices, 3), in m."""
+    idx = plate.centreline_nodes()
+    u = np.asarray(vertex_displacement, dtype=float)
+    if u.shape != (plate.mesh.p.shape[1], 3):
+        raise ValueError(f"vertex_displacement must have shape ({plate.mesh.p.shape[1]}, 3), got {u.shape}")
+    return centreline_measures(plate.mesh.p[:, idx].T, u[idx])

@@ -147,6 +147,13 @@ class PlateMesh:
         idx = np.nonzero((np.abs(p[1] - y) <= tol) & (np.abs(p[2] - z) <= tol))[0]
         return idx[np.argsort(p[0, idx], kind="stable")]
 
+    def boundary_vertices(self, name: str) -> np.ndarray:
+        """Sorted vertex indices of the facets of boundary ``name`` (e.g. the
+        ``far_edge`` vertices whose mean u_z is the benchmark's tip deflection)."""
+        if name not in self.boundaries:
+            raise MeshError(f"no boundary {name!r}; available: {sorted(self.boundaries)}")
+        return np.unique(self.mesh.facets[:, self.boundaries[name]])
+
     # ----- summaries --------------------------------------------------------
     def element_volumes(self) -> np.ndarray:
         """Volume of every element (m^3), exact for trilinear hexahedra."""

@@ -114,3 +114,20 @@ def test_polyline_length_and_portion_selection():
     assert middle.curvature == custom.curvature and middle.curvature != whole.curvature
     with pytest.raises(ValueError):
         centreline_fit_curvature(ref, cur, (0.5, 0.55))
+
+
+def test_plate_centreline_measures_on_the_reference_plate():
+    from deafem.measure import plate_centreline_measures
+    from deafem.mesh import reference_benchmark_plate
+
+    pm = reference_benchmark_plate()
+    kappa = 35.0
+    p = pm.mesh.p
+    y, z, exact = pm.centreline_location()
+    u = (bend(p, kappa, z) - p).T
+    m = plate_centreline_measures(pm, u)
+    assert not exact and m.curvature == pytest.approx(kappa, rel=1e-13)
+    tip = pm.boundary_vertices("far_edge")
+    assert np.all(p[0, tip] == pytest.approx(0.025)) and len(tip) == 14 * 5
+    with pytest.raises(ValueError):
+        plate_centreline_measures(pm, u[:-1])
