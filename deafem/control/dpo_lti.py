@@ -1,0 +1,395 @@
+"""Dyadic perturbation observer (DPO): the LTI theory ([D] Theorem 3, controllers.md §6)
+and the [D] PDE example (27)-(28) (§6.1).
+
+LTI part. Plant ``w' = A w + B u``, ``y = C w + D u``; observer halves
+``wp' = A_m wp - B K w`` and ``wh' = A_m wh + B u`` with ``A_m = A + B K``;
+control ``u = H(s) (r - C wp)``. As corrected in §6, the closed loop is
+exponentially stable iff (a) ``A_m`` is Hurwitz and (b) all zeros of
+
+    1 + K (sI - A_m)^{-1} B (1 - G(s) H(s)),   G(s) = C (sI - A_m)^{-1} B,
+
+are in the open left half-plane; the closed-loop spectrum is ``eig(A_m)``
+together with these zeros. Tracking of constants needs ``H(0) G_c(0) = 1``,
+``G_c = G + D``.
+
+Example part. The plant ``theta_tt - b theta_txx - a theta_xx = M theta`` with
+``a = 2 m^2/s^2``, ``b = 0.1 m^2/s``, ``M = 1000 1/s^2``, ``L = 0.1 m``,
+root input ``theta(t, 0) = u`` and output ``y = int_0^L theta dx`` (rad m); the
+halves (28) in the form of §6.1 with the estimate ``Fhat`` of ``M theta``
+(``"exact"``, ``"none"`` or ``"adaptive"``), and two syntheses of ``u``: the
+polynomial planner (:class:`PolynomialSynthesis`) and a transfer function
+``H(s) = H(0) w^2/(s^2 + 2 zeta w s + w^2)`` with ``H(0) = 1/G_c(0)``
+(:class:`FilterSynthesis`). Units: SI; ``p`` in 1/m^2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+from scipy import signal
+
+from .projection import project_ball
+from .twist_plant import Reference, TwistBasis, TwistOperator, extract_linear, integrate
+
+
+# ===========================================================================
+# LTI theory
+# ===========================================================================
+@dataclass
+class StateSpace:
+    """A SISO state-space model ``x' = A x + B u``, ``y = C x + D u`` (units of the caller)."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: float = 0.0
+
+    def __post_init__(self):
+        self.A = np.atleast_2d(np.asarray(self.A, dtype=float))
+        self.B = np.asarray(self.B, dtype=float).reshape(-1)
+        self.C = np.asarray(self.C, dtype=float).reshape(-1)
+        self.D = float(self.D)
+
+    @property
+    def order(self) -> int:
+        return self.A.shape[0]
+
+    def __call__(self, s):
+        """Transfer function value at complex ``s`` (scalar or array)."""
+        s = np.atleast_1d(np.asarray(s, dtype=complex))
+        n = self.order
+        out = np.array([self.C @ np.linalg.solve(si * np.eye(n) - self.A, self.B) for si in s]) + self.D
+        return out if out.size > 1 else out[0]
+
+    def dc_gain(self) -> float:
+        """``-C A^{-1} B + D``."""
+        return float(-self.C @ np.linalg.solve(self.A, self.B) + self.D)
+
+    def tf(self) -> tuple[np.ndarray, np.ndarray]:
+        """Numerator and denominator polynomial coefficients (highest power first)."""
+        num, den = signal.ss2tf(self.A, self.B[:, None], self.C[None, :], np.array([[self.D]]))
+        return np.trim_zeros(num[0], "f") if np.any(num[0]) else np.array([0.0]), den
+
+
+def lowpass2(gain: float, omega: float, zeta: float = 0.7) -> StateSpace:
+    """``gain * omega^2 / (s^2 + 2 zeta omega s + omega^2)`` (``omega`` in rad/s)."""
+    A = np.array([[0.0, 1.0], [-omega**2, -2.0 * zeta * omega]])
+    return StateSpace(A, [0.0, omega**2], [gain, 0.0], 0.0)
+
+
+def tracking_dc_gain(plant: StateSpace, K, variant: str = "corrected") -> float:
+    """``H(0)`` for exact static tracking: ``1/G_c(0)`` with ``G_c(0) = -C A_m^{-1} B + D``.
+
+    ``variant = "as_published"`` returns the printed [D](23), ``-1/(C A_m B)``
+    (dimensionally wrong; kept for comparison)."""
+    Am = plant.A + np.outer(plant.B, np.asarray(K, dtype=float))
+    if variant == "as_published":
+        return float(-1.0 / (plant.C @ Am @ plant.B))
+    if variant != "corrected":
+        raise ValueError("variant must be 'corrected' or 'as_published'")
+    return float(1.0 / (-plant.C @ np.linalg.solve(Am, plant.B) + plant.D))
+
+
+def closed_loop(plant: StateSpace, K, H: StateSpace) -> StateSpace:
+    """Closed loop ``r -> y`` with state ``[w, wp, wh, xH]`` (3n + n_H states)."""
+    K = np.asarray(K, dtype=float)
+    A, B, C, D = plant.A, plant.B, plant.C, plant.D
+    n, nh = plant.order, H.order
+    Am = A + np.outer(B, K)
+    # u = CH xH + DH (r - C wp)
+    Ucoef = np.concatenate([np.zeros(n), -H.D * C, np.zeros(n), H.C])
+    N = 3 * n + nh
+    Acl = np.zeros((N, N))
+    Acl[:n, :n] = A
+    Acl[n:2 * n, :n] = -np.outer(B, K)
+    Acl[n:2 * n, n:2 * n] = Am
+    Acl[2 * n:3 * n, 2 * n:3 * n] = Am
+    Acl[3 * n:, n:2 * n] = -np.outer(H.B, C)
+    Acl[3 * n:, 3 * n:] = H.A
+    Acl[:n] += np.outer(B, Ucoef)
+    Acl[2 * n:3 * n] += np.outer(B, Ucoef)
+    Bcl = np.concatenate([B * H.D, np.zeros(n), B * H.D, H.B])
+    Ccl = np.concatenate([C, np.zeros(2 * n + nh)]) + D * Ucoef
+    return StateSpace(Acl, Bcl, Ccl, D * H.D)
+
+
+def characteristic_numerator(plant: StateSpace, K, H: StateSpace) -> np.ndarray:
+    """Polynomial ``a_m^2 d_H (1 + K (sI - A_m)^{-1} B (1 - G H))`` (highest power first).
+
+    ``a_m = det(sI - A_m)``, ``d_H`` the denominator of ``H``; its roots are the
+    zeros of condition (b), of degree ``2 n + n_H``."""
+    K = np.asarray(K, dtype=float)
+    Am = plant.A + np.outer(plant.B, K)
+    nk, am = StateSpace(Am, plant.B, K).tf()
+    ng, _ = StateSpace(Am, plant.B, plant.C).tf()
+    nh, dh = H.tf()
+    pm = np.polymul
+    poly = np.polyadd(pm(pm(am, am), dh), pm(nk, np.polysub(pm(am, dh), pm(ng, nh))))
+    return np.trim_zeros(poly, "f")
+
+
+def characteristic_zeros(plant: StateSpace, K, H: StateSpace) -> np.ndarray:
+    """Zeros (1/s) of ``1 + K (sI - A_m)^{-1} B (1 - G H)`` (condition (b) of Theorem 3)."""
+    return np.roots(characteristic_numerator(plant, K, H))
+
+
+def check_theorem3(plant: StateSpace, K, H: StateSpace) -> dict:
+    """Check the two conditions of Theorem 3 (corrected) and the tracking condition.
+
+    Returns ``a_Am_hurwitz``, ``b_zeros_stable``, ``H_stable``, ``closed_loop_stable``
+    (a and b), the spectral abscissae (1/s), the zeros, and ``H0_Gc0`` (should be 1)."""
+    K = np.asarray(K, dtype=float)
+    Am = plant.A + np.outer(plant.B, K)
+    eig_am = np.linalg.eigvals(Am)
+    zeros = characteristic_zeros(plant, K, H)
+    eig_h = np.linalg.eigvals(H.A) if H.order else np.array([])
+    Gc0 = float(-plant.C @ np.linalg.solve(Am, plant.B) + plant.D)
+    a_ok = bool(np.max(eig_am.real) < 0)
+    b_ok = bool(np.max(zeros.real) < 0) if zeros.size else True
+    return {
+        "a_Am_hurwitz": a_ok,
+        "max_real_eig_Am_per_s": float(np.max(eig_am.real)),
+        "b_zeros_stable": b_ok,
+        "max_real_zero_per_s": float(np.max(zeros.real)) if zeros.size else -np.inf,
+        "zeros_per_s": zeros,
+        "H_stable": bool(np.all(eig_h.real < 0)),
+        "closed_loop_stable": a_ok and b_ok,
+        "H0_Gc0": H.dc_gain() * Gc0,
+    }
+
+
+# ===========================================================================
+# the [D] PDE example (27)-(28)
+# ===========================================================================
+@dataclass(frozen=True)
+class ExampleParams:
+    """Coefficients of [D](27): ``a`` (m^2/s^2), ``b`` (m^2/s), ``M`` (1/s^2), ``L`` (m), observer gain ``p`` (1/m^2)."""
+
+    a: float = 2.0
+    b: float = 0.1
+    M: float = 1000.0
+    L: float = 0.1
+    p: float = 500.0
+
+    def open_loop_growth_rate(self) -> float:
+        """Positive root (1/s) of ``lam^2 + b nu0^2 lam + a nu0^2 - M = 0``, ``nu0 = pi/(2L)``."""
+        nu2 = (np.pi / (2 * self.L)) ** 2
+        c1, c0 = self.b * nu2, self.a * nu2 - self.M
+        return float((-c1 + np.sqrt(c1 * c1 - 4 * c0)) / 2)
+
+    def Gc0(self) -> float:
+        """Static gain (m) of the homogeneous half: ``tanh(sqrt(p) L)/sqrt(p)`` (``L`` at ``p = 0``)."""
+        p, L = self.p, self.L
+        if p > 0:
+            return float(np.tanh(np.sqrt(p) * L) / np.sqrt(p))
+        if p < 0:
+            return float(np.tan(np.sqrt(-p) * L) / np.sqrt(-p))
+        return L
+
+    def P0(self) -> float:
+        """Static gain (m) of the plant ``u -> y``: ``tan(sqrt(M/a) L)/sqrt(M/a)``."""
+        k = np.sqrt(self.M / self.a)
+        return float(np.tan(k * self.L) / k)
+
+
+class PolynomialSynthesis:
+    """The polynomial controller of §6.1 for the homogeneous half.
+
+    ``eta_0'' + (p + 6/L^2)(b eta_0' + a eta_0) = 6/L^3 (b r_h' + a r_h)``, ``u = -2 eta_0 + 3 r_h / L``;
+    state ``[eta_0, eta_0']`` (rad, rad/s)."""
+
+    n_state = 2
+
+    def __init__(self, prm: ExampleParams):
+        self.prm = prm
+
+    def dc_gain(self) -> float:
+        """``H(0) = (3 p L^2 + 6)/(L (p L^2 + 6))`` (1/m)."""
+        p, L = self.prm.p, self.prm.L
+        return (3 * p * L**2 + 6) / (L * (p * L**2 + 6))
+
+    def outputs(self, x, rh, rhd, rhdd):
+        """``(u, u', u'', x')`` for controller state rows ``x`` and ``r_h`` derivatives."""
+        P = self.prm
+        eta, etad = x
+        c = P.p + 6 / P.L**2
+        etadd = -c * (P.b * etad + P.a * eta) + 6 / P.L**3 * (P.b * rhd + P.a * rh)
+        u = -2 * eta + 3 * rh / P.L
+        ud = -2 * etad + 3 * rhd / P.L
+        udd = -2 * etadd + 3 * rhdd / P.L
+        return u, ud, udd, np.vstack([etad, etadd])
+
+
+class FilterSynthesis:
+    """``H(s) = H0 omega^2/(s^2 + 2 zeta omega s + omega^2)`` with ``H0 = 1/G_c(0)`` by default.
+
+    State ``[z, z']``, ``u = H0 z``; ``omega`` in rad/s, ``H0`` in 1/m."""
+
+    n_state = 2
+
+    def __init__(self, prm: ExampleParams, omega: float, zeta: float = 0.7, H0: float | None = None):
+        self.prm, self.omega, self.zeta = prm, float(omega), float(zeta)
+        self.H0 = 1.0 / prm.Gc0() if H0 is None else float(H0)
+
+    def dc_gain(self) -> float:
+        """``H(0) = H0`` (1/m)."""
+        return self.H0
+
+    def outputs(self, x, rh, rhd, rhdd):
+        z, zd = x
+        w, c = self.omega, self.zeta
+        zdd = w * w * (rh - z) - 2 * c * w * zd
+        return self.H0 * z, self.H0 * zd, self.H0 * zdd, np.vstack([zd, zdd])
+
+
+@dataclass
+class AdaptiveFhat:
+    """Projection-adaptive estimate ``Fhat = sum_j sigma_j phi_j(x)`` updated by the analogue of [W](54):
+
+    ``sigma' = gamma Proj(sigma, -int (theta~_t + delta theta~) phi dx)``, ``|sigma| <= bound``.
+    ``basis`` holds callables of ``x`` (m); default the uniform function 1.
+    Units: ``sigma`` rad/s^2, ``gamma`` 1/(m s ...) chosen by the user, ``delta`` 1/s."""
+
+    gamma: float = 1e6
+    delta: float = 1.0
+    bound: float = 1e3
+    basis: tuple = field(default_factory=lambda: (lambda x: np.ones_like(x),))
+
+
+class DPOExampleLoop:
+    """The [D] example: plant, particular and homogeneous halves (§6.1 form) and a synthesis.
+
+    State ``[q, q', qp, qp', qh, qh', controller, sigma]`` where ``q`` are the
+    homogeneous coefficients of each copy on ``basis`` (the plant and the
+    homogeneous half carry the root value ``u``). ``fhat``: ``"exact"``
+    (``Fhat = M theta``), ``"none"`` (``Fhat = 0``; the injection
+    ``p (b theta_t + a theta)`` remains), ``"adaptive"`` (:class:`AdaptiveFhat`).
+    """
+
+    def __init__(self, basis: TwistBasis, prm: ExampleParams, synthesis, fhat: str = "exact",
+                 reference: Reference | None = None, adaptive: AdaptiveFhat | None = None):
+        if fhat not in ("exact", "none", "adaptive"):
+            raise ValueError("fhat must be 'exact', 'none' or 'adaptive'")
+        self.basis, self.prm, self.syn, self.fhat = basis, prm, synthesis, fhat
+        self.reference = reference or Reference("constant", 0.0)
+        self.plant = TwistOperator(basis, prm.a, prm.b, prm.M, 0.0)
+        self.half = TwistOperator(basis, prm.a, prm.b, 0.0, prm.p)
+        self.n = basis.n
+        self.adaptive = (adaptive or AdaptiveFhat()) if fhat == "adaptive" else None
+        if self.adaptive is not None:
+            self.Lb = np.column_stack([basis.load(f) for f in self.adaptive.basis])  # (n+1, nb)
+        self.nb = self.Lb.shape[1] if self.adaptive is not None else 0
+        self.n_state = 6 * self.n + synthesis.n_state + self.nb
+        self._project = True
+
+    # -- index helpers ------------------------------------------------------
+    def _split(self, X):
+        n = self.n
+        blocks = [X[i * n:(i + 1) * n] for i in range(6)]
+        c0 = 6 * n
+        ctrl = X[c0:c0 + self.syn.n_state]
+        sig = X[c0 + self.syn.n_state:]
+        return blocks, ctrl, sig
+
+    def output(self, t, X):
+        """Plant output ``y = int theta dx`` (rad m) for column states ``X``."""
+        (q, v, qp, vp, qh, vh), ctrl, sig = self._split(X)
+        u = self.control_signals(t, X)[0]
+        return self.plant.lift[0] * u + self.plant.lift[1:] @ q
+
+    def _rh(self, t, qp, vp, accp=None):
+        r, rd, rdd, _ = self.reference.derivs(t)
+        lq = self.half.lift[1:]
+        rh, rhd = r - lq @ qp, rd - lq @ vp
+        rhdd = None if accp is None else rdd - lq @ accp
+        return rh, rhd, rhdd
+
+    def control_signals(self, t, X, accp=None):
+        """``(u, u', u'', controller state derivative)`` (rad, rad/s, rad/s^2) for column states ``X``.
+
+        Without the particular-half acceleration ``accp`` the returned ``u''`` is not meaningful."""
+        (q, v, qp, vp, qh, vh), ctrl, sig = self._split(X)
+        rh, rhd, rhdd = self._rh(t, qp, vp, accp)
+        if rhdd is None:
+            rhdd = np.zeros_like(rh)
+        return self.syn.outputs(ctrl, rh, rhd, rhdd)
+
+    def rhs(self, t, X):
+        P, n = self.prm, self.n
+        (q, v, qp, vp, qh, vh), ctrl, sig = self._split(X)
+        u, ud, _, _ = self.control_signals(t, X)
+        # particular half: Mqq qp'' + Dh qp' + Kh qp = Fhat + p (b int phi theta_t + a int phi theta)
+        Mf = self.plant.Mf[1:, :]
+        z = np.vstack([u[None, :], q])
+        zd = np.vstack([ud[None, :], v])
+        inj = P.p * (P.b * (Mf @ zd) + P.a * (Mf @ z))
+        if self.fhat == "exact":
+            inj = inj + self.plant.MMf[1:, :] @ z
+        elif self.fhat == "adaptive":
+            inj = inj + self.Lb[1:] @ sig
+        accp = sla.lu_solve(self.half.Mqq_lu, inj - self.half.Dqq @ vp - self.half.Kqq @ qp)
+        u, ud, udd, ctrl_d = self.control_signals(t, X, accp)
+        acc = self.plant.accel(q, v, u, ud, udd)
+        acch = self.half.accel(qh, vh, u, ud, udd)
+        parts = [v, acc, vp, accp, vh, acch, ctrl_d]
+        if self.adaptive is not None:
+            ad = self.adaptive
+            et, etd = qp + qh - q, vp + vh - v  # the root values cancel (plant and half share u)
+            raw = -ad.gamma * (self.Lb[1:].T @ (etd + ad.delta * et))
+            if self._project:
+                raw = np.column_stack([np.atleast_1d(project_ball(sig[:, j], raw[:, j], ad.bound))
+                                       for j in range(X.shape[1])])
+            parts.append(raw)
+        return np.vstack(parts)
+
+    def matrix(self) -> np.ndarray:
+        """State matrix (1/s); for the adaptive variant the projection is taken as inactive."""
+        self._project = False
+        try:
+            return extract_linear(self.rhs, self.n_state)[0]
+        finally:
+            self._project = True
+
+    def eigenvalues(self) -> np.ndarray:
+        """Closed-loop eigenvalues (1/s), sorted by decreasing real part."""
+        lam = np.linalg.eigvals(self.matrix())
+        return lam[np.argsort(-lam.real)]
+
+    def dc_gain(self) -> float:
+        """Static ``y / r`` (dimensionless) of the linear loop (projection inactive)."""
+        ref = self.reference
+        self.reference = Reference("constant", 1.0)
+        self._project = False
+        try:
+            J, g = extract_linear(self.rhs, self.n_state)
+            x = -np.linalg.solve(J, g)
+            return float(self.output(0.0, x[:, None])[0])
+        finally:
+            self.reference = ref
+            self._project = True
+
+    def simulate(self, t_eval, x0=None) -> np.ndarray:
+        """States ``(len(t_eval), n_state)`` from rest (Radau, exact Jacobian of the unprojected loop)."""
+        x0 = np.zeros(self.n_state) if x0 is None else x0
+        return integrate(self.rhs, x0, t_eval, jac=self.matrix())
+
+    # -- transfer functions of the discretized loop (for the Delta(s) check) --
+    def transfer_functions(self, s):
+        """``(P(s), G_c(s), K(s))`` of the discretized plant, homogeneous half and synthesis."""
+        def root_tf(op, si):
+            Z = si * si * op.Mqq + si * op.Dqq + op.Kqq
+            rhs = si * si * op.mqs + si * op.dqs + op.kqs
+            return op.lift[0] - op.lift[1:] @ np.linalg.solve(Z, rhs)
+        P = root_tf(self.plant, s)
+        Gc = root_tf(self.half, s)
+        if isinstance(self.syn, FilterSynthesis):
+            w, c = self.syn.omega, self.syn.zeta
+            K = self.syn.H0 * w * w / (s * s + 2 * c * w * s + w * w)
+        else:
+            pr = self.prm
+            cc = pr.p + 6 / pr.L**2
+            eta = 6 / pr.L**3 * (pr.b * s + pr.a) / (s * s + cc * (pr.b * s + pr.a))
+            K = -2 * eta + 3 / pr.L
+        return P, Gc, K

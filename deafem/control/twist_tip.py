@@ -1,0 +1,323 @@
+"""Tip and rolling-moment twist control ([W] Section IV, controllers.md §3).
+
+Controllers (plain objects with a law):
+
+* :class:`TipTrackingLaw` -- (33) / (41'): ``b u' + a u = H'' - Mhat (H + e) - k e - k_c e' + (a theta_y + b theta_ty)(t, 0)``
+  with ``e = int_0^L theta dy - H``; ``Mhat = M`` gives (33), an estimate gives (41').
+* :class:`RollingMomentLaw` -- §3.4, output ``int_0^L y theta dy``, tip or root input.
+* :class:`AdaptiveLaw` -- (43) with a projection keeping ``|Mhat| <= B1``.
+
+Closed loops: :class:`TipLoop` (tip input, lift or rolling moment) and
+:class:`RootRollingLoop` (root input, rolling moment).
+
+The laws need a measured boundary term (the root flux ``a theta_y(0) + b theta_ty(0)``
+for (33), ``b theta_t(L) + a theta(L)`` for the rolling moment). With
+``measurement = "pointwise"`` it is evaluated from the discrete profile; with
+``"consistent"`` it is the flux of the scheme's own balance (testing the weak
+form with ``v = 1`` or ``v = y``), e.g. ``root flux = f + int M theta - int theta_tt``.
+The consistent form reproduces (36) to round-off (controllers.md §3.1).
+
+Units: SI; ``theta`` rad, ``e`` rad m (lift) or rad m^2 (roll), ``M`` 1/s^2,
+``k`` 1/s^2, ``k_c`` 1/s, tip flux ``f = b u' + a u`` in rad m/s^2, ``u = theta_y(L)`` in rad/m.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+
+from .projection import project_ball, project_box
+from .twist_plant import Reference, TwistOperator, extract_linear, fd_jacobian, integrate
+
+
+class TipTrackingLaw:
+    """The tip law (33) (``Mhat = M``) or its certainty-equivalence form (41').
+
+    ``command`` returns the tip flux ``f = b u' + a u`` (rad m/s^2)."""
+
+    def __init__(self, M: float, k: float = 4.0, kc: float = 4.0):
+        self.M, self.k, self.kc = float(M), float(k), float(kc)
+
+    def command(self, Hd: tuple, e, ed, root_flux, Mhat=None):
+        """``H'' - Mhat (H + e) - k e - k_c e' + root_flux`` with ``Hd = (H, H', H'', ...)``."""
+        Mh = self.M if Mhat is None else Mhat
+        return Hd[2] - Mh * (Hd[0] + e) - self.k * e - self.kc * ed + root_flux
+
+
+class RollingMomentLaw:
+    """Rolling-moment laws of §3.4 for ``e_l = int_0^L y theta dy - H_l``.
+
+    ``input = "tip"``: ``L (b u' + a u) = H_l'' - Mhat (H_l + e_l) - k e_l - k_c e_l' + b theta_t(L) + a theta(L)``,
+    ``command`` returns the tip flux ``f`` (rad m/s^2).
+    ``input = "root"``: ``b U' + a U = (same right-hand side)``, ``command`` returns
+    ``b U' + a U`` (rad m^2/s^2 per m^2... i.e. rad times m^2/s^2)."""
+
+    def __init__(self, input: str, M: float, L: float, k: float = 4.0, kc: float = 4.0):
+        if input not in ("tip", "root"):
+            raise ValueError("input must be 'tip' or 'root'")
+        self.input, self.M, self.L, self.k, self.kc = input, float(M), float(L), float(k), float(kc)
+
+    def rhs(self, Hd: tuple, e, ed, tip_term, Mhat=None):
+        """The common right-hand side ``H_l'' - Mhat (H_l + e_l) - k e_l - k_c e_l' + tip_term``."""
+        Mh = self.M if Mhat is None else Mhat
+        return Hd[2] - Mh * (Hd[0] + e) - self.k * e - self.kc * ed + tip_term
+
+    def command(self, Hd: tuple, e, ed, tip_term, Mhat=None):
+        """Tip flux ``f`` (tip input) or ``b U' + a U`` (root input)."""
+        r = self.rhs(Hd, e, ed, tip_term, Mhat)
+        return r / self.L if self.input == "tip" else r
+
+
+class AdaptiveLaw:
+    """The update (43): ``Mhat' = gamma Proj(Mhat, x^T P [0, 1]^T (e + H))``, ``x = [e, e']``.
+
+    ``P`` solves ``A_e^T P + P A_e = -Q`` with ``A_e = [[0, 1], [-k, -k_c]]``.
+    ``projection = "smooth"`` uses the Pomet-Praly operator (``|Mhat| <= B1``),
+    ``"box"`` the discontinuous one. ``gamma`` has units 1/(s^3 (rad m)^2) for
+    the lift (the regressor is quadratic in the output); the needed ``gamma``
+    scales like ``1/H^2``."""
+
+    def __init__(self, gamma: float, B1: float, k: float = 4.0, kc: float = 4.0, Q=None,
+                 projection: str = "smooth", eps: float = 0.1):
+        if projection not in ("smooth", "box"):
+            raise ValueError("projection must be 'smooth' or 'box'")
+        self.gamma, self.B1, self.projection, self.eps = float(gamma), float(B1), projection, float(eps)
+        Ae = np.array([[0.0, 1.0], [-k, -kc]])
+        Q = np.eye(2) if Q is None else np.asarray(Q, dtype=float)
+        self.P = sla.solve_continuous_lyapunov(Ae.T, -Q)
+        self.Pe2 = self.P[:, 1]
+
+    def regressor(self, e, ed, H):
+        """``x^T P [0, 1]^T (e + H)`` (unprojected direction)."""
+        return (self.Pe2[0] * e + self.Pe2[1] * ed) * (e + H)
+
+    def rate(self, Mhat, e, ed, H):
+        """``Mhat'`` (1/s^3) for column arrays (elementwise)."""
+        y = self.gamma * self.regressor(e, ed, H)
+        Mhat = np.atleast_1d(Mhat)
+        y = np.atleast_1d(y)
+        if self.projection == "box":
+            return np.asarray(project_box(Mhat, y, -self.B1, self.B1))
+        return np.array([project_ball(m, yy, self.B1, self.eps) for m, yy in zip(Mhat, y)])
+
+    def rate_derivatives(self, Mhat: float, e: float, ed: float, H: float) -> tuple[float, float, float]:
+        """Partial derivatives of :meth:`rate` with respect to ``Mhat``, ``e`` and ``e'`` (scalars).
+
+        Exact away from the switching surface of the projection: inside the
+        active band of the smooth operator ``rate = raw (1 - f(Mhat))`` with
+        ``f = ((1 + eps) Mhat^2 - B1^2)/(eps B1^2)``; the box operator gives 0."""
+        P1, P2 = self.Pe2
+        raw = self.gamma * self.regressor(e, ed, H)
+        d_e = self.gamma * (P1 * (e + H) + (P1 * e + P2 * ed))
+        d_ed = self.gamma * P2 * (e + H)
+        B2 = self.B1**2
+        if self.projection == "box":
+            active = (Mhat >= self.B1 and raw > 0) or (Mhat <= -self.B1 and raw < 0)
+            return (0.0, 0.0, 0.0) if active else (0.0, d_e, d_ed)
+        f = ((1 + self.eps) * Mhat**2 - B2) / (self.eps * B2)
+        grad = 2 * (1 + self.eps) * Mhat / (self.eps * B2)
+        if f > 0 and grad * raw > 0:
+            return -raw * grad, d_e * (1 - f), d_ed * (1 - f)
+        return 0.0, d_e, d_ed
+
+
+class TipLoop:
+    """Twist plant with tip input ``theta_y(t, L) = u`` under (33)/(41') or the tip rolling-moment law.
+
+    ``output = "lift"`` (``int theta``) with :class:`TipTrackingLaw`, or ``"roll"``
+    (``int y theta``) with :class:`RollingMomentLaw` (``input="tip"``).
+    State ``x = [q, q', u]`` plus ``Mhat`` when ``adaptive`` is given;
+    ``u`` obeys ``b u' + a u = f``. ``Mhat0`` is the initial estimate."""
+
+    def __init__(self, op: TwistOperator, law, reference: Reference, output: str = "lift",
+                 measurement: str = "consistent", adaptive: AdaptiveLaw | None = None):
+        if output not in ("lift", "roll"):
+            raise ValueError("output must be 'lift' or 'roll'")
+        if measurement not in ("consistent", "pointwise"):
+            raise ValueError("measurement must be 'consistent' or 'pointwise'")
+        if output == "roll" and not (isinstance(law, RollingMomentLaw) and law.input == "tip"):
+            raise ValueError("the rolling-moment output needs RollingMomentLaw(input='tip')")
+        self.op, self.law, self.reference = op, law, reference
+        self.output, self.measurement, self.adaptive = output, measurement, adaptive
+        self.c = (op.lift if output == "lift" else op.roll)[1:]
+        self.cM = (op.lift_M if output == "lift" else op.roll_M)[1:]
+        self.beta = sla.lu_solve(op.Mqq_lu, op.e_tip)  # q'' per unit tip flux
+        self.n_state = 2 * op.n + 1 + (1 if adaptive is not None else 0)
+
+    def error(self, t, X):
+        """Tracking error ``e`` and ``e'`` for column states ``X``."""
+        n = self.op.n
+        H, Hd, _, _ = self.reference.derivs(t)
+        return self.c @ X[:n] - H, self.c @ X[n:2 * n] - Hd
+
+    def _flux(self, t, X, Mhat):
+        """Tip flux ``f`` from the law with the (pointwise or consistent) boundary term."""
+        op, n = self.op, self.op.n
+        q, v = X[:n], X[n:2 * n]
+        Hd = self.reference.derivs(t)
+        e, ed = self.error(t, X)
+        if self.measurement == "pointwise":
+            if self.output == "lift":
+                B0, B1 = op.a * (op.root_slope[1:] @ q) + op.b * (op.root_slope[1:] @ v), 0.0
+            else:
+                B0, B1 = op.b * (op.e_tip @ v) + op.a * (op.e_tip @ q), 0.0
+        else:
+            alpha = op.accel(q, v)
+            cb = self.c @ self.beta
+            B0 = self.cM @ q - self.c @ alpha
+            B1 = (1.0 if self.output == "lift" else op.L) - cb
+        f0 = self.law.command(Hd, e, ed, B0, Mhat)
+        c1 = self.law.command(Hd, e, ed, B0 + 1.0, Mhat) - f0  # the law is affine in its boundary term
+        return f0 / (1.0 - c1 * B1)
+
+    def rhs(self, t, X):
+        op, n = self.op, self.op.n
+        q, v, u = X[:n], X[n:2 * n], X[2 * n]
+        Mhat = X[2 * n + 1] if self.adaptive is not None else None
+        f = self._flux(t, X, Mhat)
+        acc = op.accel(q, v, f=f)
+        parts = [v, acc, ((f - op.a * u) / op.b)[None, :]]
+        if self.adaptive is not None:
+            e, ed = self.error(t, X)
+            H = self.reference.derivs(t)[0]
+            parts.append(self.adaptive.rate(Mhat, e, ed, H)[None, :])
+        return np.vstack(parts)
+
+    def flux(self, t, X):
+        """Tip flux ``f = b u' + a u`` (rad m/s^2) for column states ``X``."""
+        Mhat = X[2 * self.op.n + 1] if self.adaptive is not None else None
+        return self._flux(t, X, Mhat)
+
+    def matrix(self, Mhat: float | None = None) -> np.ndarray:
+        """State matrix (1/s) of the linear loop (known ``M``, or frozen ``Mhat`` for the adaptive one)."""
+        if self.adaptive is None:
+            return extract_linear(self.rhs, self.n_state)[0]
+        m = self.n_state - 1
+
+        def frozen(t, Xp):
+            X = np.vstack([Xp, np.full((1, Xp.shape[1]), Mhat)])
+            return self.rhs(t, X)[:m]
+
+        return extract_linear(frozen, m)[0]
+
+    def eigenvalues(self, Mhat: float | None = None) -> np.ndarray:
+        """Closed-loop eigenvalues (1/s) sorted by decreasing real part."""
+        lam = np.linalg.eigvals(self.matrix(Mhat))
+        return lam[np.argsort(-lam.real)]
+
+    def jacobian(self, t, x):
+        """Jacobian for the stiff integrator: exact in ``[q, q', u]`` at the current ``Mhat`` (the loop is
+        affine in the state for frozen ``Mhat``) and for the projected update away from its switching surface."""
+        if self.adaptive is None:
+            return self._J
+        m = self.n_state - 1
+        Mh = x[m]
+        J = np.zeros((self.n_state, self.n_state))
+        J[:m, :m] = self._J0 + Mh * self._J1
+        X1 = np.vstack([x[:m, None], [[1.0]]])
+        X0 = np.vstack([x[:m, None], [[0.0]]])
+        J[:m, m] = (self.rhs(t, X1) - self.rhs(t, X0))[:m, 0]
+        # Mhat row: derivative of the projected update (43)
+        n = self.op.n
+        H = self.reference.derivs(t)[0]
+        e, ed = self.error(t, x[:, None])
+        dM, de, ded = self.adaptive.rate_derivatives(Mh, e[0], ed[0], H)
+        J[m, :n] = de * self.c
+        J[m, n:2 * n] = ded * self.c
+        J[m, m] = dM
+        return J
+
+    def simulate(self, t_eval, x0=None, Mhat0: float = 0.0) -> np.ndarray:
+        """States ``(len(t_eval), n_state)``; default start ``theta = 0``, ``u = 0``, ``Mhat = Mhat0``."""
+        x0 = np.zeros(self.n_state) if x0 is None else np.asarray(x0, dtype=float)
+        if self.adaptive is None:
+            self._J = self.matrix()
+        else:
+            x0[-1] = Mhat0
+            self._J0 = self.matrix(0.0)
+            self._J1 = self.matrix(1.0) - self._J0
+        return integrate(self.rhs, x0, t_eval, jac=self.jacobian)
+
+
+class RootRollingLoop:
+    """Twist plant with root input ``theta(t, 0) = U`` under the root rolling-moment law (§3.4).
+
+    State ``x = [q, q', U]`` (+ ``Mhat``). ``U'`` is solved from the law (which
+    contains ``U'`` through ``e_l'`` and ``theta_t(L)``); ``U''`` then enters the
+    plant's mass coupling, which is solved with the constant rank-one modified
+    mass matrix. The boundary term ``b theta_t(L) + a theta(L)`` is measured
+    pointwise; with Lagrange elements this is exact because ``v = y`` lies in the
+    test space (the balance (45) then holds to round-off)."""
+
+    def __init__(self, op: TwistOperator, law: RollingMomentLaw, reference: Reference,
+                 adaptive: AdaptiveLaw | None = None):
+        if law.input != "root":
+            raise ValueError("RootRollingLoop needs RollingMomentLaw(input='root')")
+        self.op, self.law, self.reference, self.adaptive = op, law, reference, adaptive
+        self.r_s, self.r_q = op.roll[0], op.roll[1:]
+        self.tau_s, self.tau_q = op.tip[0], op.tip[1:]
+        a, b, kc = op.a, op.b, law.kc
+        self.C1 = -kc * self.r_s + b * self.tau_s  # coefficient of U' in the law's right-hand side
+        self.den = b - self.C1
+        if self.den <= 0:
+            raise ValueError("root rolling law is singular for this basis (b + k_c int y psi_0 - b psi_0(L) <= 0)")
+        self.w = (-kc * self.r_q + b * self.tau_q) / self.den
+        self.Mbar_lu = sla.lu_factor(op.Mqq + np.outer(op.mqs, self.w))
+        self.n_state = 2 * op.n + 1 + (1 if adaptive is not None else 0)
+
+    def error(self, t, X, sd=None):
+        """``e_l`` and (given ``U'``) ``e_l'``."""
+        n = self.op.n
+        H, Hd, _, _ = self.reference.derivs(t)
+        e = self.r_s * X[2 * n] + self.r_q @ X[:n] - H
+        ed = None if sd is None else self.r_s * sd + self.r_q @ X[n:2 * n] - Hd
+        return e, ed
+
+    def _sdot(self, t, X, Mhat):
+        op, n, law = self.op, self.op.n, self.law
+        q, v, s = X[:n], X[n:2 * n], X[2 * n]
+        Hd = self.reference.derivs(t)
+        e, ed0 = self.error(t, X, sd=np.zeros_like(s))
+        tip0 = op.b * (self.tau_q @ v) + op.a * (self.tau_s * s + self.tau_q @ q)
+        C0 = law.command(Hd, e, ed0, tip0, Mhat)  # law value at U' = 0; it is affine in U' with slope C1
+        return (C0 - op.a * s) / self.den, e, ed0
+
+    def rhs(self, t, X):
+        op, n, law = self.op, self.op.n, self.law
+        q, v, s = X[:n], X[n:2 * n], X[2 * n]
+        adaptive = self.adaptive is not None
+        Mhat = X[2 * n + 1] if adaptive else np.full(X.shape[1], law.M)
+        sd, e, ed0 = self._sdot(t, X, Mhat)
+        ed = ed0 + self.r_s * sd
+        H, Hd, Hdd, Hddd = self.reference.derivs(t)
+        Mhat_d = self.adaptive.rate(Mhat, e, ed, H) if adaptive else np.zeros_like(s)
+        # d/dt of the law's right-hand side at U' frozen, without the q'' terms (those are in w):
+        dC0 = (Hddd - Mhat_d * (H + e) - Mhat * (Hd + ed) - law.k * ed + law.kc * Hdd
+               + op.a * (self.tau_s * sd + self.tau_q @ v))
+        known = (dC0 - op.a * sd) / self.den  # U'' = known + w . q''
+        R = -(op.Dqq @ v + op.Kqq @ q) - np.outer(op.dqs, sd) - np.outer(op.kqs, s) - np.outer(op.mqs, known)
+        acc = sla.lu_solve(self.Mbar_lu, R)
+        parts = [v, acc, sd[None, :]]
+        if adaptive:
+            parts.append(Mhat_d[None, :])
+        return np.vstack(parts)
+
+    def matrix(self) -> np.ndarray:
+        """State matrix (1/s) of the known-``M`` loop."""
+        if self.adaptive is not None:
+            raise ValueError("matrix() is for the non-adaptive loop")
+        return extract_linear(self.rhs, self.n_state)[0]
+
+    def eigenvalues(self) -> np.ndarray:
+        """Closed-loop eigenvalues (1/s) sorted by decreasing real part."""
+        lam = np.linalg.eigvals(self.matrix())
+        return lam[np.argsort(-lam.real)]
+
+    def simulate(self, t_eval, x0=None, Mhat0: float = 0.0) -> np.ndarray:
+        """States ``(len(t_eval), n_state)`` (Radau; exact Jacobian for the known-``M`` loop, a vectorized
+        difference Jacobian for the adaptive one, exact on its affine part)."""
+        x0 = np.zeros(self.n_state) if x0 is None else np.asarray(x0, dtype=float)
+        if self.adaptive is None:
+            return integrate(self.rhs, x0, t_eval, jac=self.matrix())
+        x0[-1] = Mhat0
+        return integrate(self.rhs, x0, t_eval, jac=lambda t, x: fd_jacobian(self.rhs, t, x))
