@@ -9,12 +9,15 @@ Formulations (physics.md 3.1):
 
 * ``displacement``: ``W_iso + U(J)`` at every quadrature point.
 * ``hybrid`` (mixed u-p with an element-wise discontinuous pressure, linear
-  ``[1, xi, eta, zeta]`` on quadratic elements, constant on hex8). With a
-  finite bulk modulus the pressure is condensed element by element: ``p =
-  K M^-1 g(u)`` with ``g = int q (J - 1)``, the same stationary point as the
-  three-field ABAQUS hybrid brick, so the global matrix stays displacement-only
-  and symmetric. With ``K = inf`` (or on request) the pressure coefficients
-  are global unknowns (``mixed``) and the matrix is a symmetric saddle point.
+  ``[1, xi, eta, zeta]`` on quadratic elements, constant on hex8), the
+  stationary point of ``int W_iso + p (J - 1) - p^2/(2K) + Omega_el``. The
+  pressure coefficients are state variables carried from iteration to
+  iteration (as in ABAQUS hybrid bricks), not re-evaluated from ``J(u)``:
+  Newton then converges independently of ``K/mu``. With a finite bulk
+  modulus they are condensed element by element at the linearized level
+  (``local``), so the global matrix stays displacement-only and symmetric;
+  with ``K = inf`` (or on request, ``global``) they are global unknowns and
+  the matrix is a symmetric saddle point.
 
 Units: displacements m, stresses Pa, element residuals N, tangents N/m,
 energies J.
@@ -43,11 +46,9 @@ class RegionOutput:
     residual_field: np.ndarray    # (ne, nloc) d residual / d s (s = field^2), N/(V/m)^2
     tangent: np.ndarray | None    # (ne, nloc, nloc) N/m
     energy_field: float = 0.0     # d energy / d s, J/(V/m)^2
-    # mixed hybrid only
+    # hybrid only
     Bp: np.ndarray | None = None  # (ne, npe, nloc): d g / d u
     g: np.ndarray | None = None   # (ne, npe): int q (J - 1), m^3
-    # condensed hybrid: element pressure coefficients (Pa)
-    pressure: np.ndarray | None = None
 
 
 def pressure_dofs_per_element(space: HexSpace) -> int:
@@ -75,7 +76,7 @@ class RegionKernel:
     supplied per call (0 for passive regions)."""
 
     def __init__(self, space: HexSpace, elems: np.ndarray, material: Material, *,
-                 formulation: str = "hybrid", direction=(0.0, 0.0, 1.0), mixed: bool | None = None):
+                 formulation: str = "hybrid", direction=(0.0, 0.0, 1.0), pressure: str = "auto"):
         if formulation not in ("hybrid", "displacement"):
             raise ValueError(f"formulation must be 'hybrid' or 'displacement', got {formulation!r}")
         self.space = space
@@ -86,8 +87,16 @@ class RegionKernel:
         K = material.solid.K
         if formulation == "displacement" and not math.isfinite(K):
             raise ValueError("the displacement formulation needs a finite bulk modulus; use 'hybrid' for K = inf")
-        self.mixed = (formulation == "hybrid") and (not math.isfinite(K) if mixed is None else mixed)
-        if formulation == "hybrid":
+        if pressure not in ("auto", "local", "global"):
+            raise ValueError(f"pressure must be auto, local or global, got {pressure!r}")
+        if pressure == "local" and not math.isfinite(K):
+            raise ValueError("a pressure condensed element by element needs a finite bulk modulus")
+        hybrid = formulation == "hybrid"
+        #: pressure coefficients are global unknowns of the linear system (saddle point)
+        self.mixed = hybrid and (pressure == "global" or (pressure == "auto" and not math.isfinite(K)))
+        #: pressure coefficients are condensed per element at the linearized level
+        self.local = hybrid and not self.mixed
+        if hybrid:
             self.Q = pressure_basis(space)
             self.M = pressure_mass(space, self.elems)
             self.Minv = np.linalg.inv(self.M)
@@ -99,8 +108,12 @@ class RegionKernel:
     def evaluate(self, u: np.ndarray, s: float = 0.0, p: np.ndarray | None = None, *,
                  tangent: bool = True) -> RegionOutput:
         """Energy, residual (and tangent) of the region at displacement ``u``
-        (full vector, m), field load ``s = E0^2`` ((V/m)^2) and, for the mixed
-        hybrid form, element pressure coefficients ``p`` (ne, npe) in Pa.
+        (full vector, m), field load ``s = E0^2`` ((V/m)^2) and, for the
+        hybrid form, the carried element pressure coefficients ``p`` (ne, npe) in Pa.
+
+        For ``local`` pressure the tangent returned is the condensed one,
+        ``K_uu + K B^T M^-1 B``; the energy is the reduced functional with the
+        pressure eliminated exactly, ``int W_iso + K/2 g M^-1 g + Omega_el``.
 
         The tangent is returned in the local layout (element, node a,
         component i, component k, node b), shape (ne, nb, 3, 3, nb): the
@@ -114,9 +127,8 @@ class RegionKernel:
         Kt = np.empty((ne, nb, 3, 3, nb)) if tangent else None
         hybrid = self.formulation == "hybrid"
         npe = self.Q.shape[1] if hybrid else 0
-        Bp = np.empty((ne, npe, nloc)) if self.mixed else None
-        gv = np.empty((ne, npe)) if self.mixed else None
-        pc = np.empty((ne, npe)) if (hybrid and not self.mixed) else None
+        Bp = np.empty((ne, npe, nloc)) if hybrid else None
+        gv = np.empty((ne, npe)) if hybrid else None
         energy = 0.0
         energy_f = 0.0
         solid = self.material.solid
@@ -146,18 +158,16 @@ class RegionKernel:
                 a_hh = solid.d2U(J) * J * J + pv * J
             else:
                 Q = self.Q
-                if self.mixed:
-                    pe = p[c0:c1]
-                    gv[c0:c1] = np.einsum("eq,qa->ea", (J - 1.0).reshape(n, nq) * w, Q)
-                    energy += float(np.sum(gv[c0:c1] * pe))
+                pe = p[c0:c1]
+                g = np.einsum("eq,qa->ea", (J - 1.0).reshape(n, nq) * w, Q)
+                gv[c0:c1] = g
+                if self.local:   # reduced functional: pressure eliminated exactly
+                    energy += 0.5 * solid.K * float(np.sum(g * np.einsum("eab,eb->ea", self.Minv[c0:c1], g)))
+                else:            # saddle functional
+                    energy += float(np.sum(g * pe))
                     if math.isfinite(solid.K):
                         Mp = np.einsum("eab,eb->ea", self.M[c0:c1], pe)
                         energy -= 0.5 * float(np.sum(Mp * pe)) / solid.K
-                else:
-                    g = np.einsum("eq,qa->ea", (J - 1.0).reshape(n, nq) * w, Q)
-                    pe = solid.K * np.einsum("eab,eb->ea", self.Minv[c0:c1], g)
-                    pc[c0:c1] = pe
-                    energy += 0.5 * float(np.sum(g * pe))          # K/2 g M^-1 g
                 pv = (pe @ Q.T).reshape(-1)
                 a_hh = pv * J
             a_hx = pv * J
@@ -176,19 +186,18 @@ class RegionKernel:
                 Ab = A.reshape(3, 3, 3, 3, n, nq).transpose(4, 5, 1, 0, 2, 3).reshape(n, nq, 27, 3)
                 V = np.matmul(Ab, sp.GwTL[el])                      # (n, q, 27, b)
                 Kt[c0:c1] = np.matmul(sp.GT[el], V.reshape(n, nq * 3, 9 * nb)).reshape(n, nb, 3, 3, nb)
-            if hybrid and (self.mixed or tangent):
+            if hybrid:
                 # D[e,q,a,i] = sum_J Gw[e,q,a,J] (J H)[e,q,i,J];  B = sum_q Q[q,:] D
                 JH = (J * H).reshape(3, 3, n, nq).transpose(2, 3, 1, 0)   # (n, q, J, i)
                 D = np.matmul(Gw, JH).reshape(n, nq, nloc)                # (n, q, a*3+i)
                 B = np.einsum("qa,eqx->eax", self.Q, D)
-                if self.mixed:
-                    Bp[c0:c1] = B
-                elif tangent:
+                Bp[c0:c1] = B
+                if self.local and tangent:
                     MB = np.matmul(self.Minv[c0:c1], B)
                     Kc = solid.K * np.matmul(B.transpose(0, 2, 1), MB)       # [(a,i),(b,k)]
                     Kt[c0:c1] += Kc.reshape(n, nb, 3, nb, 3).transpose(0, 1, 2, 4, 3)
         return RegionOutput(energy=energy, residual=res, residual_field=res_f, tangent=Kt,
-                            energy_field=energy_f, Bp=Bp, g=gv, pressure=pc)
+                            energy_field=energy_f, Bp=Bp, g=gv)
 
     def local_index(self) -> tuple[np.ndarray, np.ndarray]:
         """Global (row, col) DOF indices of every tangent entry in the layout of

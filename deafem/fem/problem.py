@@ -1,8 +1,14 @@
 """The discrete electro-mechanical problem: regions, constraints, loads.
 
-Unknowns ``x`` are the free displacement DOFs (m) followed by the global
-pressure coefficients (Pa) of the mixed hybrid regions, if any. Loads are
-described by a :class:`Loads` value:
+State vector ``x = [u_free, p_global, p_local]``: the free displacement DOFs
+(m), then the pressure coefficients (Pa) of hybrid regions whose pressure is
+a global unknown (``K = inf``: saddle-point matrix), then those condensed
+element by element (finite ``K``). The linear system (:attr:`Problem.n_sys`
+unknowns) holds only ``u_free`` and ``p_global``; :meth:`Problem.solve_increment`
+condenses the local pressures out of a right-hand side and recovers their
+increments after the solve.
+
+Loads are described by a :class:`Loads` value:
 
 * ``s``: per field channel, the square of the nominal field ``E0^2``
   ((V/m)^2). The residual is affine in each ``s`` (physics.md 3.4), so
@@ -36,7 +42,9 @@ class Region:
 
     ``channel`` names the field channel driving the region (``None``: no
     field); ``direction`` is the reference normal N of the layers (the nominal
-    field is ``E0 = sqrt(s) N``)."""
+    field is ``E0 = sqrt(s) N``). ``pressure`` selects, for hybrid regions,
+    ``"local"`` (condensed per element, finite K), ``"global"`` (unknowns of
+    the linear system) or ``"auto"`` (local unless K = inf)."""
 
     name: str
     elements: np.ndarray
@@ -44,6 +52,7 @@ class Region:
     formulation: str = "hybrid"
     channel: str | None = None
     direction: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    pressure: str = "auto"
 
 
 @dataclass
@@ -56,21 +65,31 @@ class Loads:
 
 
 @dataclass
-class Evaluation:
-    """Result of :meth:`Problem.evaluate` (reduced vectors over the unknowns)."""
+class _Condensed:
+    """Data of one locally condensed hybrid region at an evaluated state."""
 
-    energy: float                      # total potential, J
-    residual: np.ndarray               # (n,) N (u rows) and m^3 (pressure rows)
-    tangent: sp.csr_matrix | None      # reduced, upper triangle if the pattern is symmetric
+    edofs: np.ndarray       # (ne, nloc) global u DOFs
+    B: np.ndarray           # (ne, npe, nloc)
+    KMinv: np.ndarray       # (ne, npe, npe)  K M^-1
+    offset: int             # start of the region's coefficients in x
+
+
+@dataclass
+class Evaluation:
+    """Result of :meth:`Problem.evaluate` (vectors over the state ``x``)."""
+
+    energy: float                      # total potential (pressure eliminated where condensed), J
+    residual: np.ndarray               # (n,) N on u rows, m^3 on pressure rows
+    tangent: sp.csr_matrix | None      # linear system (n_sys), upper triangle if symmetric storage
     dr_ds: dict[str, np.ndarray]       # per channel, N/(V/m)^2
     dr_dtraction: np.ndarray           # (n,) N
     internal_force: np.ndarray         # (ndof,) full internal force incl. constrained DOFs, N
     energy_parts: dict[str, float]     # 'mechanical', 'electric', 'external' (J)
-    pressure: dict[str, np.ndarray]    # element pressure coefficients per hybrid region, Pa
+    condensed: list = field(default_factory=list, repr=False)
 
 
 class Problem:
-    """Assembles the reduced system for :mod:`deafem.solve`.
+    """Assembles the system for :mod:`deafem.solve`.
 
     ``fixed`` are the constrained DOFs (global vector indices); their values
     come from ``Loads.prescribed``. ``dead_load`` is a full-length nodal force
@@ -81,12 +100,12 @@ class Problem:
                  dead_load: np.ndarray | None = None, symmetric: bool = True):
         self.space = space
         self.regions = regions
-        nel_covered = np.concatenate([np.asarray(r.elements) for r in regions]) if regions else np.array([])
-        if len(nel_covered) != space.nel or len(np.unique(nel_covered)) != space.nel:
+        covered = np.concatenate([np.asarray(r.elements) for r in regions]) if regions else np.array([])
+        if len(covered) != space.nel or len(np.unique(covered)) != space.nel:
             raise MeshError(f"regions must cover each of the {space.nel} elements exactly once "
-                            f"(got {len(nel_covered)} entries, {len(np.unique(nel_covered))} distinct)")
+                            f"(got {len(covered)} entries, {len(np.unique(covered))} distinct)")
         self.kernels = [RegionKernel(space, r.elements, r.material, formulation=r.formulation,
-                                     direction=r.direction) for r in regions]
+                                     direction=r.direction, pressure=r.pressure) for r in regions]
         self.channels = sorted({r.channel for r in regions if r.channel is not None})
         for r, k in zip(regions, self.kernels):
             if r.channel is not None and not k.active:
@@ -98,81 +117,96 @@ class Problem:
         free_mask[self.fixed] = False
         self.free = np.nonzero(free_mask)[0]
         self.n_u = len(self.free)
-        # pressure unknowns of mixed regions
-        self.p_offset = {}
-        n_p = 0
-        for r, k in zip(regions, self.kernels):
+        npe = pressure_dofs_per_element(space)
+        self.p_offset: dict[str, int] = {}
+        off = self.n_u
+        for r, k in zip(regions, self.kernels):       # global pressures first
             if k.mixed:
-                self.p_offset[r.name] = n_p
-                n_p += len(r.elements) * pressure_dofs_per_element(space)
-        self.n_p = n_p
-        self.n = self.n_u + n_p
+                self.p_offset[r.name] = off
+                off += len(r.elements) * npe
+        self.n_sys = off
+        self.n_p = off - self.n_u                      # global pressure unknowns (saddle point)
+        for r, k in zip(regions, self.kernels):       # then the condensed ones
+            if k.local:
+                self.p_offset[r.name] = off
+                off += len(r.elements) * npe
+        self.n = off
         self.dead_load = np.zeros(ndof) if dead_load is None else np.asarray(dead_load, dtype=float)
         self.symmetric = symmetric
-        # global index space: [u dofs (ndof), p dofs]; reduced: free u then p
-        reduce = -np.ones(ndof + n_p, dtype=np.int64)
-        reduce[self.free] = np.arange(self.n_u)
-        reduce[ndof:] = self.n_u + np.arange(n_p)
-        self._reduce = reduce
-        blocks = []
-        self._block_kinds = []
+        # norm weights: pressure rows (m^3 of volume mismatch) scaled to force units
+        # by mu / V_e^(1/3): the force the mismatch causes at shear stiffness
+        self._weights = np.ones(self.n)
         for r, k in zip(regions, self.kernels):
-            ed = space.edofs[k.elems]                      # (ne, nloc)
+            if k.mixed or k.local:
+                kref = r.material.solid.mu
+                vol = space.w[k.elems].sum(axis=1)
+                o = self.p_offset[r.name]
+                self._weights[o: o + len(k.elems) * npe] = np.repeat(kref / np.cbrt(vol), npe)
+        # sparsity of the linear system: [u dofs (ndof) | global p] -> [u_free | p_global]
+        reduce = -np.ones(ndof + self.n_p, dtype=np.int64)
+        reduce[self.free] = np.arange(self.n_u)
+        reduce[ndof:] = self.n_u + np.arange(self.n_p)
+        blocks = []
+        for r, k in zip(regions, self.kernels):
             blocks.append(k.local_index())
-            self._block_kinds.append(("uu", r.name))
             if k.mixed:
-                npe = pressure_dofs_per_element(space)
-                pd = ndof + self.p_offset[r.name] + np.arange(len(k.elems) * npe).reshape(-1, npe)
-                # u-p coupling stored as (row = u, col = p) and its transpose for full storage
-                blocks.append((np.broadcast_to(ed[:, None, :], (len(ed), npe, ed.shape[1])),
-                               np.broadcast_to(pd[:, :, None], (len(ed), npe, ed.shape[1]))))
-                self._block_kinds.append(("up", r.name))
-                blocks.append((np.broadcast_to(pd[:, :, None], (len(ed), npe, ed.shape[1])),
-                               np.broadcast_to(ed[:, None, :], (len(ed), npe, ed.shape[1]))))
-                self._block_kinds.append(("pu", r.name))
+                ed = space.edofs[k.elems]
+                pd = ndof + (self.p_offset[r.name] - self.n_u) + np.arange(len(k.elems) * npe).reshape(-1, npe)
+                shape = (len(ed), npe, ed.shape[1])
+                blocks.append((np.broadcast_to(ed[:, None, :], shape), np.broadcast_to(pd[:, :, None], shape)))
+                blocks.append((np.broadcast_to(pd[:, :, None], shape), np.broadcast_to(ed[:, None, :], shape)))
                 blocks.append((np.broadcast_to(pd[:, :, None], (len(pd), npe, npe)),
                                np.broadcast_to(pd[:, None, :], (len(pd), npe, npe))))
-                self._block_kinds.append(("pp", r.name))
-        self.pattern = SparsePattern(self.n, reduce, blocks, upper=symmetric)
+        self.pattern = SparsePattern(self.n_sys, reduce, blocks, upper=symmetric)
+        #: hook for extra terms (perturbations, damping): f(x, tangent) -> (energy J,
+        #: residual (n,) N, matrix (n_sys x n_sys) or None)
         self.extra_terms: list[Callable] = []
 
     # ------------------------------------------------------------------
     def expand(self, x: np.ndarray, prescribed: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-        """Full displacement vector (m) and pressure unknowns (Pa) from ``x``."""
+        """Full displacement vector (m) and all pressure coefficients (Pa) from ``x``."""
         u = np.zeros(self.space.ndof)
         if prescribed is not None:
             u[self.fixed] = prescribed
         u[self.free] = x[: self.n_u]
         return u, x[self.n_u:]
 
-    def reduce_vector(self, full_u: np.ndarray) -> np.ndarray:
-        """Restrict a full u-vector to the reduced unknowns (zeros on pressure rows)."""
-        out = np.zeros(self.n)
-        out[: self.n_u] = full_u[self.free]
-        return out
+    def displacement_part(self, x: np.ndarray) -> np.ndarray:
+        """The free displacement components of a state-like vector (m)."""
+        return x[: self.n_u]
+
+    def pressure(self, x: np.ndarray, region: str) -> np.ndarray:
+        """Pressure coefficients (Pa) of a hybrid region, shape (ne, npe)."""
+        k = self.kernels[[r.name for r in self.regions].index(region)]
+        npe = pressure_dofs_per_element(self.space)
+        o = self.p_offset[region]
+        return x[o: o + len(k.elems) * npe].reshape(-1, npe)
 
     def initial_state(self) -> np.ndarray:
-        """The unknown vector of the undeformed, unloaded state (zeros)."""
+        """The state of the undeformed, unloaded body (zeros)."""
         return np.zeros(self.n)
 
+    def norm(self, v: np.ndarray) -> float:
+        """Norm of a residual-like vector with pressure rows (volume mismatch,
+        m^3) scaled to force units (N) by ``mu / V_e^(1/3)``."""
+        return float(np.linalg.norm(v * self._weights))
+
+    # ------------------------------------------------------------------
     def evaluate(self, x: np.ndarray, loads: Loads, *, tangent: bool = True) -> Evaluation:
-        """Energy, reduced residual, reduced tangent (if ``tangent``) and the
+        """Energy, residual, linear-system tangent (if ``tangent``) and the
         load derivatives at the state ``x`` under ``loads``."""
         sp_ = self.space
-        u, p = self.expand(x, loads.prescribed)
+        u, _ = self.expand(x, loads.prescribed)
         f_int = np.zeros(sp_.ndof)
         df = {c: np.zeros(sp_.ndof) for c in self.channels}
-        r_p = np.zeros(self.n_p)
+        r_p = np.zeros(self.n - self.n_u)
         values = []
+        condensed = []
         e_mech = e_el = 0.0
-        pressures = {}
+        npe = pressure_dofs_per_element(sp_)
         for r, k in zip(self.regions, self.kernels):
             s = loads.s.get(r.channel, 0.0) if r.channel is not None else 0.0
-            pk = None
-            if k.mixed:
-                npe = pressure_dofs_per_element(sp_)
-                off = self.p_offset[r.name]
-                pk = p[off: off + len(k.elems) * npe].reshape(-1, npe)
+            pk = self.pressure(x, r.name) if (k.mixed or k.local) else None
             out = k.evaluate(u, s, pk, tangent=tangent)
             ed = sp_.edofs[k.elems]
             _scatter_add(f_int, ed, out.residual)
@@ -180,40 +214,72 @@ class Problem:
                 _scatter_add(df[r.channel], ed, out.residual_field)
             e_mech += out.energy
             e_el += s * out.energy_field
-            if k.mixed:
-                pressures[r.name] = pk
+            if tangent:
+                values.append(out.tangent)
+            if k.mixed or k.local:
                 K = r.material.solid.K
                 Mp = np.einsum("eab,eb->ea", k.M, pk)
                 rp = out.g - (Mp / K if np.isfinite(K) else 0.0)
-                r_p[off: off + len(k.elems) * npe] = rp.ravel()
-                if tangent:
-                    values.append(out.tangent)
-                    Bt = out.Bp                                  # (ne, npe, nloc) rows p, cols u
-                    values.append(Bt)                            # block "up": rows u (ed), cols p
-                    values.append(Bt)                            # block "pu": rows p, cols u
-                    values.append(-k.M / K if np.isfinite(K) else np.zeros_like(k.M))
-            else:
-                if out.pressure is not None:
-                    pressures[r.name] = out.pressure
-                if tangent:
-                    values.append(out.tangent)
+                o = self.p_offset[r.name] - self.n_u
+                r_p[o: o + len(k.elems) * npe] = rp.ravel()
+                if k.mixed and tangent:
+                    values += [out.Bp, out.Bp, -k.M / K if np.isfinite(K) else np.zeros_like(k.M)]
+                if k.local:
+                    condensed.append(_Condensed(ed, out.Bp, K * k.Minv, self.p_offset[r.name]))
         f_ext = loads.traction * self.dead_load
         e_ext = -float(f_ext @ u)
         residual = np.concatenate([(f_int - f_ext)[self.free], r_p])
-        K_red = self.pattern.assemble(values) if tangent else None
+        K_sys = self.pattern.assemble(values) if tangent else None
         energy = e_mech + e_el + e_ext
         for term in self.extra_terms:
             e_t, r_t, K_t = term(x, tangent)
             energy += e_t
             residual = residual + r_t
             if tangent and K_t is not None:
-                K_red = (K_red + (sp.triu(K_t) if self.symmetric else K_t)).tocsr()
-        dr_ds = {c: np.concatenate([v[self.free], np.zeros(self.n_p)]) for c, v in df.items()}
-        dr_dt = np.concatenate([-self.dead_load[self.free], np.zeros(self.n_p)])
-        return Evaluation(energy=energy, residual=residual, tangent=K_red, dr_ds=dr_ds,
+                K_sys = (K_sys + (sp.triu(K_t) if self.symmetric else K_t)).tocsr()
+        zeros_p = np.zeros(self.n - self.n_u)
+        dr_ds = {c: np.concatenate([v[self.free], zeros_p]) for c, v in df.items()}
+        dr_dt = np.concatenate([-self.dead_load[self.free], zeros_p])
+        return Evaluation(energy=energy, residual=residual, tangent=K_sys, dr_ds=dr_ds,
                           dr_dtraction=dr_dt, internal_force=f_int,
                           energy_parts={"mechanical": e_mech, "electric": e_el, "external": e_ext},
-                          pressure=pressures)
+                          condensed=condensed)
+
+    def solve_increment(self, ev: Evaluation, solver, rhs: np.ndarray) -> np.ndarray:
+        """Solve ``J dx = rhs`` for the full state increment, given ``solver``
+        factorized with ``ev.tangent``. ``rhs`` has shape (n,) or (n, m).
+
+        Locally condensed pressures: with ``[K_uu B^T; B -M/K] [du; dp] =
+        [f_u; f_p]``, the system matrix is ``K_uu + K B^T M^-1 B``, the
+        right-hand side ``f_u + B^T K M^-1 f_p`` and ``dp = K M^-1 (B du - f_p)``."""
+        one = rhs.ndim == 1
+        f = rhs[:, None] if one else rhs
+        m = f.shape[1]
+        ndof = self.space.ndof
+        f_sys = f[: self.n_sys].copy()
+        if ev.condensed:
+            extra = np.zeros((ndof, m))
+            for c in ev.condensed:
+                ne, npe = c.B.shape[0], c.B.shape[1]
+                fp = f[c.offset: c.offset + ne * npe].reshape(ne, npe, m)
+                t = np.einsum("eab,ebm->eam", c.KMinv, fp)
+                contrib = np.einsum("eax,eam->exm", c.B, t)
+                for j in range(m):
+                    extra[:, j] += np.bincount(c.edofs.ravel(), weights=contrib[:, :, j].ravel(), minlength=ndof)
+            f_sys[: self.n_u] += extra[self.free]
+        d_sys = solver.solve(f_sys[:, 0] if m == 1 else f_sys)
+        d_sys = d_sys.reshape(self.n_sys, m)
+        out = np.zeros((self.n, m))
+        out[: self.n_sys] = d_sys
+        if ev.condensed:
+            du = np.zeros((ndof, m))
+            du[self.free] = d_sys[: self.n_u]
+            for c in ev.condensed:
+                ne, npe = c.B.shape[0], c.B.shape[1]
+                fp = f[c.offset: c.offset + ne * npe].reshape(ne, npe, m)
+                Bdu = np.einsum("eax,exm->eam", c.B, du[c.edofs])
+                out[c.offset: c.offset + ne * npe] = np.einsum("eab,ebm->eam", c.KMinv, Bdu - fp).reshape(-1, m)
+        return out[:, 0] if one else out
 
 
 def _scatter_add(target: np.ndarray, edofs: np.ndarray, values: np.ndarray) -> None:

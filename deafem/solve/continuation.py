@@ -161,18 +161,12 @@ class Continuation:
         self.limit_points: list[LimitPoint] = []
         self.records: list[IterationRecord] = []
         self.failed_attempts = 0
-        self.saddle = problem.n_p > 0
         if self.opt.method != "load" and path.prescribed_varies:
             raise ValueError("arc-length continuation needs constant prescribed displacements; use method='load'")
 
     # -- helpers --------------------------------------------------------
-    def _evaluate(self, lam: float):
-        loads = self.path.loads(lam)
-        return lambda x, tangent: self.problem.evaluate(x, loads, tangent=tangent)
-
     def _newton(self, x0, lam, r_ref):
-        res = newton(self._evaluate(lam), x0, self.solver, options=self.opt.newton, r_ref=r_ref,
-                     saddle=self.saddle)
+        res = newton(self.problem, self.path.loads(lam), x0, self.solver, options=self.opt.newton, r_ref=r_ref)
         self.records.extend(res.records)
         return res
 
@@ -205,7 +199,7 @@ class Continuation:
     def _tangent_direction(self, state: State) -> np.ndarray:
         """``v = dx/dlam`` on the path at ``state`` from ``K v = -dR/dlam``."""
         self._factorized_at(state)
-        return self.solver.solve(-self.path.derivative(state.evaluation))
+        return self.problem.solve_increment(state.evaluation, self.solver, -self.path.derivative(state.evaluation))
 
     # -- driver ---------------------------------------------------------
     def run(self, x0: np.ndarray | None = None, lam0: float = 0.0) -> Iterator[State]:
@@ -248,17 +242,16 @@ class Continuation:
             step = lam_new - state.lam
             # predictor
             dR = self.path.derivative(state.evaluation)
-            r_ref = float(np.linalg.norm(step * dR))
+            r_ref = self.problem.norm(step * dR)
             if opt.predictor == "tangent":
-                self._factorized_at(state)
-                x_pred = state.x + step * self.solver.solve(-dR)
+                x_pred = state.x + step * self._tangent_direction(state)
             elif opt.predictor == "secant" and prev is not None and state.lam > prev.lam:
                 x_pred = state.x + (state.x - prev.x) * (step / (state.lam - prev.lam))
             else:
                 x_pred = state.x
             if self.path.prescribed_varies:
-                r_ref = float(np.linalg.norm(self.problem.evaluate(state.x, self.path.loads(lam_new),
-                                                                   tangent=False).residual))
+                r_ref = self.problem.norm(self.problem.evaluate(state.x, self.path.loads(lam_new),
+                                                                tangent=False).residual)
             res = self._newton(x_pred, lam_new, r_ref if r_ref > 0 else None)
             self._fact_state = None
             if res.converged:
@@ -293,20 +286,27 @@ class Continuation:
 
     def _set_scale(self, new: State, old: State) -> None:
         dlam = new.lam - old.lam
-        dx = float(np.linalg.norm(new.x - old.x))
+        dx = float(np.linalg.norm(self._u(new.x - old.x)))
         self._unit = dx / dlam if dlam > 0 and dx > 0 else 1.0
 
-    def _norm2(self, dx, dlam):
+    def _u(self, v):
+        """Displacement part of a state-like vector: arc lengths are measured
+        in (u, lam) only (pressures have other units and follow u)."""
+        return v[: self.problem.n_u]
+
+    def _dot(self, a, b) -> float:
         U = self._unit or 1.0
-        return float(dx @ dx) / U**2 + dlam**2
+        return float(self._u(a) @ self._u(b)) / U**2
+
+    def _norm2(self, dx, dlam):
+        return self._dot(dx, dx) + dlam**2
 
     def _arclength(self, state: State, prev: State | None, dlam_hint: float | None) -> Iterator[State]:
         opt = self.opt
         prob = self.problem
         if self._unit is None:
             v0 = self._tangent_direction(state)
-            self._unit = float(np.linalg.norm(v0)) or 1.0
-        U = self._unit
+            self._unit = float(np.linalg.norm(self._u(v0))) or 1.0
         if prev is not None:
             dl = 0.5 * math.sqrt(self._norm2(state.x - prev.x, state.lam - prev.lam))
         else:
@@ -324,10 +324,10 @@ class Continuation:
                 return
             # tangent at the current state, oriented along the previous direction
             v = self._tangent_direction(state)
-            nrm = math.sqrt(float(v @ v) / U**2 + 1.0)
+            nrm = math.sqrt(self._dot(v, v) + 1.0)
             tx, tl = v / nrm, 1.0 / nrm
             if t_prev is not None:
-                dot = float(tx @ t_prev[0]) / U**2 + tl * t_prev[1]
+                dot = self._dot(tx, t_prev[0]) + tl * t_prev[1]
                 if dot < 0:
                     tx, tl = -tx, -tl
             elif tl < 0:
@@ -335,7 +335,7 @@ class Continuation:
             # final exact step onto the target when the predictor would pass it
             if tl > 0 and state.lam + dl * tl >= 1.0 and limit_seen_at is None:
                 lam_t = 1.0
-                r_ref = float(np.linalg.norm((lam_t - state.lam) * self.path.derivative(state.evaluation)))
+                r_ref = self.problem.norm((lam_t - state.lam) * self.path.derivative(state.evaluation))
                 x_pred = state.x + (lam_t - state.lam) * v
                 res = self._newton(x_pred, lam_t, r_ref or None)
                 self._fact_state = None
@@ -393,7 +393,6 @@ class Continuation:
         """Newton on R(x, lam) = 0 with the hyperplane constraint orthogonal
         to the predictor direction (bordered solve with one factorization)."""
         opt = self.opt.newton
-        U = self._unit or 1.0
         recs = []
         x0, lam0 = x.copy(), lam
         r_ref = None
@@ -404,13 +403,13 @@ class Continuation:
                 ev = self.problem.evaluate(x, loads, tangent=True)
             except FloatingPointError as exc:
                 return False, x, lam, it, recs, None, str(exc)
-            rec = IterationRecord(residual_norm=float(np.linalg.norm(ev.residual)),
+            rec = IterationRecord(residual_norm=self.problem.norm(ev.residual),
                                   assembly_s=time.perf_counter() - t0)
             recs.append(rec)
             self.records.append(rec)
             rn = rec.residual_norm
             if r_ref is None:
-                r_ref = max(rn, float(np.linalg.norm(dl * tl * self.path.derivative(ev))))
+                r_ref = max(rn, self.problem.norm(dl * tl * self.path.derivative(ev)))
             if not math.isfinite(rn):
                 return False, x, lam, it, recs, ev, "residual is not finite"
             if rn <= max(opt.rtol * r_ref, opt.atol) and it > 0:
@@ -425,25 +424,25 @@ class Continuation:
                 return False, x, lam, it, recs, ev, str(exc)
             rec.factorization_s = time.perf_counter() - t0
             t0 = time.perf_counter()
-            ab = self.solver.solve(np.column_stack([-ev.residual, -self.path.derivative(ev)]))
+            ab = self.problem.solve_increment(ev, self.solver,
+                                              np.column_stack([-ev.residual, -self.path.derivative(ev)]))
             rec.solve_s = time.perf_counter() - t0
             a, b = ab[:, 0], ab[:, 1]
-            cons = float(tx @ (x - x0)) / U**2 + tl * (lam - lam0)
-            denom = tl + float(tx @ b) / U**2
+            cons = self._dot(tx, x - x0) + tl * (lam - lam0)
+            denom = tl + self._dot(tx, b)
             if denom == 0 or not math.isfinite(denom):
                 return False, x, lam, it, recs, ev, "singular bordered system"
-            dlam = -(cons + float(tx @ a) / U**2) / denom
+            dlam = -(cons + self._dot(tx, a)) / denom
             x = x + a + dlam * b
             lam = lam + dlam
         return False, x, lam, opt.max_iter, recs, ev, f"no convergence in {opt.max_iter} iterations"
 
     def _unit_tangent(self, state: State, ref) -> tuple[np.ndarray, float]:
         """Unit path tangent (scaled norm) at ``state``, oriented along ``ref``."""
-        U = self._unit or 1.0
         v = self._tangent_direction(state)
-        nrm = math.sqrt(float(v @ v) / U**2 + 1.0)
+        nrm = math.sqrt(self._dot(v, v) + 1.0)
         tx, tl = v / nrm, 1.0 / nrm
-        if float(tx @ ref[0]) / U**2 + tl * ref[1] < 0:
+        if self._dot(tx, ref[0]) + tl * ref[1] < 0:
             tx, tl = -tx, -tl
         return tx, tl
 
@@ -454,7 +453,6 @@ class Continuation:
         through ``a, b, c`` if a corrector fails."""
         lp = self._locate(a, b, c)
         ref = (c.x - a.x, c.lam - a.lam)
-        U = self._unit or 1.0
         tangents = {id(S): self._unit_tangent(S, ref) for S in (a, b, c)}
         tb = tangents[id(b)][1]
         S0, S1 = (a, b) if tb < 0 else (b, c)

@@ -2,7 +2,8 @@
 
 Convergence: ``||r|| <= rtol * r_ref`` (``r_ref`` the residual norm at the
 start of the load step, i.e. the out-of-balance force of the increment) or
-``||r|| <= atol``. The line search accepts a step that lowers the total
+``||r|| <= atol``, or the round-off floor ``||r|| <= 1e-13 ||f_int||`` (the
+internal nodal forces including reactions), below which no solver can go. The line search accepts a step that lowers the total
 energy (Armijo) or the residual norm (needed near convergence where the
 energy's round-off exceeds its decrease, physics.md 9); for saddle-point
 systems (mixed hybrid) only the residual norm is used.
@@ -19,14 +20,14 @@ import logging
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Callable
-
 import numpy as np
 
 from ..errors import ConvergenceError
 from ..fem.problem import Evaluation
 
 log = logging.getLogger(__name__)
+
+ROUNDOFF = 1e-13  # residual floor relative to the internal force norm
 
 
 @dataclass
@@ -39,6 +40,7 @@ class NewtonOptions:
     max_iter: int = 30
     line_search: bool = True
     max_backtracks: int = 8
+    max_growth: float = 100.0
     divergence_factor: float = 1e10
 
 
@@ -81,17 +83,24 @@ def observed_order(norms: list[float]) -> float | None:
     return math.log(c / b) / math.log(b / a)
 
 
-def newton(evaluate: Callable[[np.ndarray, bool], Evaluation], x0: np.ndarray, solver, *,
-           options: NewtonOptions | None = None, r_ref: float | None = None,
-           saddle: bool = False, first: Evaluation | None = None) -> NewtonResult:
-    """Solve ``R(x) = 0`` from ``x0``.
+def newton(problem, loads, x0: np.ndarray, solver, *, options: NewtonOptions | None = None,
+           r_ref: float | None = None, first: Evaluation | None = None) -> NewtonResult:
+    """Solve ``R(x) = 0`` for ``problem`` (a :class:`~deafem.fem.problem.Problem`)
+    under ``loads`` from ``x0``.
 
-    ``evaluate(x, tangent)`` returns an :class:`~deafem.fem.problem.Evaluation`;
     ``solver`` is a linear solver of :mod:`deafem.solve.linear`. ``r_ref`` is
-    the reference residual norm for the relative tolerance (default: the
-    residual at ``x0``); ``first`` may pass an evaluation at ``x0`` with tangent
-    already assembled."""
+    the reference residual norm (N) of the relative tolerance (default: the
+    residual at ``x0``); ``first`` may pass an evaluation at ``x0``.
+
+    Line search: with carried hybrid pressures (``problem.n > problem.n_u``)
+    the Newton step is not a descent direction of any energy, so the search
+    is a safeguard only: the full step is kept unless the residual norm grows
+    more than ``max_growth`` times; otherwise the energy (Armijo) or a lower
+    residual norm is required."""
     opt = options or NewtonOptions()
+    evaluate = lambda x, t: problem.evaluate(x, loads, tangent=t)
+    norm = problem.norm
+    carried = problem.n > problem.n_u
     x = np.array(x0, dtype=float)
     records: list[IterationRecord] = []
     t0 = time.perf_counter()
@@ -100,7 +109,7 @@ def newton(evaluate: Callable[[np.ndarray, bool], Evaluation], x0: np.ndarray, s
     except FloatingPointError as exc:
         return NewtonResult(x, False, 0, f"invalid start state ({exc})", None, records)
     t_asm = time.perf_counter() - t0
-    rn = float(np.linalg.norm(ev.residual))
+    rn = norm(ev.residual)
     ref = rn if r_ref is None else r_ref
     tol = max(opt.rtol * ref, opt.atol)
     norms = [rn]
@@ -109,7 +118,7 @@ def newton(evaluate: Callable[[np.ndarray, bool], Evaluation], x0: np.ndarray, s
         records.append(rec)
         if not math.isfinite(rn):
             return NewtonResult(x, False, it, "residual is not finite", ev, records)
-        if rn <= tol:
+        if rn <= tol or rn <= ROUNDOFF * float(np.linalg.norm(ev.internal_force)):
             return NewtonResult(x, True, it, "converged", ev, records)
         if it == opt.max_iter:
             break
@@ -126,7 +135,7 @@ def newton(evaluate: Callable[[np.ndarray, bool], Evaluation], x0: np.ndarray, s
             return NewtonResult(x, False, it, str(exc), ev, records)
         rec.factorization_s = time.perf_counter() - t0
         t0 = time.perf_counter()
-        dx = solver.solve(-ev.residual)
+        dx = problem.solve_increment(ev, solver, -ev.residual)
         rec.solve_s = time.perf_counter() - t0
         if not np.all(np.isfinite(dx)):
             return NewtonResult(x, False, it, "linear solve returned non-finite values", ev, records)
@@ -147,29 +156,29 @@ def newton(evaluate: Callable[[np.ndarray, bool], Evaluation], x0: np.ndarray, s
                 alpha *= 0.5
                 continue
             t_ls += time.perf_counter() - t1
-            rn_t = float(np.linalg.norm(ev_t.residual))
-            if not opt.line_search or not math.isfinite(rn_t):
-                accepted = math.isfinite(rn_t)
-                break
-            if rn_t < rn:
+            rn_t = norm(ev_t.residual)
+            if not math.isfinite(rn_t):
+                alpha *= 0.5
+                continue
+            if not opt.line_search or rn_t < rn or (carried and rn_t <= opt.max_growth * rn):
                 accepted = True
                 break
-            if not saddle and g0 < 0 and ev_t.energy <= ev.energy + 1e-4 * alpha * g0:
+            if not carried and g0 < 0 and ev_t.energy <= ev.energy + 1e-4 * alpha * g0:
                 accepted = True
                 break
-            if not saddle and g0 < 0:
+            if not carried and g0 < 0:
                 denom = 2.0 * (ev_t.energy - ev.energy - g0 * alpha)
                 a_new = -g0 * alpha * alpha / denom if denom > 0 else 0.5 * alpha
                 alpha = min(max(a_new, 0.1 * alpha), 0.5 * alpha)
             else:
                 alpha *= 0.5
         if not accepted:
-            return NewtonResult(x, False, it + 1, "line search found no decrease", ev, records)
+            return NewtonResult(x, False, it + 1, "line search found no acceptable step", ev, records)
         rec.step_length = alpha
         x = x + alpha * dx
         ev = ev_t  # without a tangent when backtracked or predicted converged: assembled on demand
         t_asm = t_ls
-        rn = float(np.linalg.norm(ev.residual))
+        rn = norm(ev.residual)
         norms.append(rn)
     return NewtonResult(x, False, opt.max_iter, f"no convergence in {opt.max_iter} iterations "
                         f"(|r| = {rn:.3e} N, tolerance {tol:.3e} N)", ev, records)

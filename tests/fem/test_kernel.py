@@ -1,0 +1,158 @@
+"""The assembled residual is the gradient of the assembled energy and the
+assembled tangent the derivative of the residual (directional finite
+differences), for every formulation; the fused kernel equals the reference
+material implementations."""
+
+import math
+
+import numpy as np
+import pytest
+
+from deafem.fem.kernel import _stress_tangent
+from deafem.fem.problem import Loads, Problem, Region
+from deafem.fem.space import HexSpace
+from deafem.materials import IdealDielectric, NeoHookean, elastomer
+from deafem.materials.kinematics import det_and_inv_transpose
+
+from fem_helpers import distorted_box, two_region_problem
+
+
+def test_fused_kernel_equals_reference_materials(rng):
+    F = np.eye(3)[:, :, None] + 0.25 * rng.standard_normal((3, 3, 9))
+    J, H = det_and_inv_transpose(F)
+    solid, diel = NeoHookean(3e4, 3e7), IdealDielectric(3.21)
+    N = np.array([0.0, 0.0, 1.0])
+    s = (1.7e7) ** 2
+    dU, d2U = solid.dU(J), solid.d2U(J)
+    P, A, Pf, ef = _stress_tangent(F, J, H, solid.mu, dU, d2U * J * J + dU * J, dU * J, diel.eps, N, s, True)
+    E0 = math.sqrt(s) * N
+    P_ref = solid.stress(F) + diel.stress(F, E0)
+    A_ref = solid.tangent(F) + diel.tangent(F, E0)
+    assert np.max(np.abs(P - P_ref)) <= 1e-12 * np.max(np.abs(P_ref))
+    assert np.max(np.abs(A - A_ref)) <= 1e-12 * np.max(np.abs(A_ref))
+    assert np.max(np.abs(s * Pf - diel.stress(F, E0))) <= 1e-12 * np.max(np.abs(P_ref))
+    assert np.allclose(s * ef, diel.energy(F, E0), rtol=1e-12)
+
+
+def _direction(problem, rng):
+    d = rng.standard_normal(problem.n)
+    d[: problem.n_u] *= 1e-5 / np.max(np.abs(d[: problem.n_u]))   # displacements ~10 um
+    d[problem.n_u:] *= 1e3                                          # pressures ~kPa
+    return d
+
+
+def _fd(problem, x, loads, d, h):
+    ep = problem.evaluate(x + h * d, loads, tangent=False)
+    em = problem.evaluate(x - h * d, loads, tangent=False)
+    return (ep.energy - em.energy) / (2 * h), (ep.residual - em.residual) / (2 * h)
+
+
+def _matvec(problem, K, v):
+    return K @ v if not problem.symmetric else (K @ v + K.T @ v - K.diagonal() * v)
+
+
+def _slaved_pressures(problem, x, loads):
+    """Set every condensed pressure to its exact value K M^-1 g(u)."""
+    x = x.copy()
+    ev = problem.evaluate(x, loads, tangent=False)
+    for r, k in zip(problem.regions, problem.kernels):
+        if k.local:
+            o = problem.p_offset[r.name]
+            npe = k.Q.shape[1]
+            rp = ev.residual[o: o + len(k.elems) * npe].reshape(-1, npe)   # g - M p / K with p = 0
+            x[o: o + len(k.elems) * npe] = (r.material.solid.K * np.einsum("eab,eb->ea", k.Minv, rp)).ravel()
+    return x
+
+
+@pytest.mark.parametrize("element", ["hex20", "hex27", "hex8"])
+def test_displacement_formulation_is_consistent(rng, element):
+    space = HexSpace(distorted_box(), element)
+    problem = two_region_problem(space, "displacement")
+    assert problem.n == problem.n_u
+    x = 2e-5 * rng.standard_normal(problem.n)
+    loads = Loads(s={"field": (1.5e7) ** 2})
+    ev = problem.evaluate(x, loads)
+    d = _direction(problem, rng)
+    dE, dr = _fd(problem, x, loads, d, 1e-4)
+    assert abs(ev.residual @ d - dE) <= 1e-7 * abs(dE)
+    assert np.linalg.norm(_matvec(problem, ev.tangent, d) - dr) <= 1e-7 * np.linalg.norm(dr)
+
+
+@pytest.mark.parametrize("element", ["hex20", "hex27", "hex8"])
+def test_condensed_hybrid_is_consistent(rng, element):
+    """Residual = gradient of the reduced energy when the pressure equals its
+    exact value; the condensed solve inverts the full (u, p) Jacobian."""
+    space = HexSpace(distorted_box(), element)
+    problem = two_region_problem(space, "hybrid")
+    assert problem.n > problem.n_u and problem.n_sys == problem.n_u
+    loads = Loads(s={"field": (1.5e7) ** 2})
+    x = np.zeros(problem.n)
+    x[: problem.n_u] = 2e-5 * rng.standard_normal(problem.n_u)
+    xs = _slaved_pressures(problem, x, loads)
+    ev = problem.evaluate(xs, loads)
+    d = _direction(problem, rng)
+    du = d.copy()
+    du[problem.n_u:] = 0.0
+    dE, _ = _fd(problem, xs, loads, du, 1e-4)
+    assert abs(ev.residual @ du - dE) <= 1e-7 * abs(dE)
+    # Jacobian of the full residual (u and p rows) against the condensed solve, at arbitrary p
+    x[problem.n_u:] = 1e3 * rng.standard_normal(problem.n - problem.n_u)
+    ev = problem.evaluate(x, loads)
+    _, Jd = _fd(problem, x, loads, d, 1e-4)
+    from deafem.solve.linear import make_solver
+
+    solver = make_solver("pardiso" if problem.symmetric else "scipy")
+    solver.factorize(ev.tangent)
+    d_back = problem.solve_increment(ev, solver, Jd)
+    assert np.max(np.abs(d_back - d)[: problem.n_u]) <= 1e-6 * np.max(np.abs(d[: problem.n_u]))
+    assert np.max(np.abs(d_back - d)[problem.n_u:]) <= 1e-6 * np.max(np.abs(d[problem.n_u:]))
+
+
+def test_mixed_hybrid_with_infinite_bulk_modulus(rng):
+    space = HexSpace(distorted_box(), "hex20")
+    mat = elastomer(3e4, K=math.inf)
+    fixed = space.dofs_of(space.nodes_where(lambda x, y, z: x < 1e-12))
+    problem = Problem(space, [Region("all", np.arange(space.nel), mat, "hybrid", channel="field")], fixed,
+                      symmetric=True)
+    assert problem.n_p == 4 * space.nel and problem.n_sys == problem.n
+    x = 2e-5 * rng.standard_normal(problem.n)
+    x[problem.n_u:] = 1e3 * rng.standard_normal(problem.n_p)
+    loads = Loads(s={"field": 1e14})
+    ev = problem.evaluate(x, loads)
+    d = _direction(problem, rng)
+    dE, dr = _fd(problem, x, loads, d, 1e-4)
+    assert abs(ev.residual @ d - dE) <= 1e-7 * abs(dE)
+    assert np.linalg.norm(_matvec(problem, ev.tangent, d) - dr) <= 1e-7 * np.linalg.norm(dr)
+
+
+def test_field_derivative_is_exact(rng):
+    """R is affine in s = E0^2: dR/ds equals the residual difference quotient exactly."""
+    space = HexSpace(distorted_box(), "hex20")
+    problem = two_region_problem(space)
+    x = 2e-5 * rng.standard_normal(problem.n)
+    r1 = problem.evaluate(x, Loads(s={"field": 1e14}))
+    r2 = problem.evaluate(x, Loads(s={"field": 3e14}))
+    assert np.allclose((r2.residual - r1.residual) / 2e14, r1.dr_ds["field"], rtol=1e-9,
+                       atol=1e-12 * np.abs(r1.dr_ds["field"]).max())
+
+
+def test_symmetric_storage_matches_full(rng):
+    space = HexSpace(distorted_box(), "hex20")
+    x = 2e-5 * rng.standard_normal(two_region_problem(space).n)
+    x[two_region_problem(space).n_u:] *= 1e8
+    full = two_region_problem(space, symmetric=False).evaluate(x, Loads(s={"field": 1e14})).tangent
+    up = two_region_problem(space, symmetric=True).evaluate(x, Loads(s={"field": 1e14})).tangent
+    from deafem.fem.assembly import full_from_upper
+
+    diff = full_from_upper(up) - full
+    assert abs(diff).max() <= 1e-12 * abs(full).max()
+    # the tangent of a hyperelastic problem is symmetric
+    assert abs(full - full.T).max() <= 1e-10 * abs(full).max()
+
+
+def test_regions_must_cover_mesh_once():
+    from deafem.errors import MeshError
+
+    space = HexSpace(distorted_box(), "hex20")
+    with pytest.raises(MeshError, match="exactly once"):
+        Problem(space, [Region("a", np.arange(space.nel - 1), elastomer())], [])
