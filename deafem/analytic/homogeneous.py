@@ -161,11 +161,18 @@ def stretch_at_field(E0: float, mode, mu, K, eps, beta=1.0, traction=0.0, lam_st
     lo = lam_start if lam_start is not None else _zero_field_stretch(mode, mu, K, eps, beta, traction)
     if E0 == 0.0:
         return lo
-    lim = limit_point(mode, mu, K, eps, beta, traction)
-    hi = lim[1] if lim is not None else 50.0 * lo   # no limit point: the stretch runs away with the field
     g = lambda l: float(field_of_stretch(l, mode, mu, K, eps, beta, traction)[0]) - E0
-    if g(hi) < 0:
-        return float("nan")
+    lim = limit_point(mode, mu, K, eps, beta, traction)
+    if lim is not None:
+        hi = lim[1]
+        if g(hi) < 0:
+            return float("nan")
+    else:  # no limit point: the field rises monotonically toward an asymptote
+        hi = lo * 1.01
+        while g(hi) < 0:
+            hi = lo + 2.0 * (hi - lo)
+            if hi > 100.0 * lo or not math.isfinite(g(hi)):
+                return float("nan")
     return brentq(g, lo, hi, xtol=1e-15, rtol=1e-15)
 
 

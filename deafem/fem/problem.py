@@ -92,11 +92,15 @@ class Problem:
     """Assembles the system for :mod:`deafem.solve`.
 
     ``fixed`` are the constrained DOFs (global vector indices); their values
-    come from ``Loads.prescribed``. ``dead_load`` is a full-length nodal force
-    vector (N) scaled by ``Loads.traction``. ``symmetric`` selects upper
-    triangular storage for symmetric solvers (PARDISO)."""
+    come from ``Loads.prescribed``. ``couplings`` are groups of DOFs that
+    share one unknown (e.g. the normal displacement of a face kept plane and
+    free to move); a group must not contain fixed DOFs. ``dead_load`` is a
+    full-length nodal force vector (N) scaled by ``Loads.traction``.
+    ``symmetric`` selects upper triangular storage for symmetric solvers
+    (PARDISO)."""
 
     def __init__(self, space: HexSpace, regions: list[Region], fixed: np.ndarray, *,
+                 couplings: list[np.ndarray] | None = None,
                  dead_load: np.ndarray | None = None, symmetric: bool = True):
         self.space = space
         self.regions = regions
@@ -115,8 +119,23 @@ class Problem:
         ndof = space.ndof
         free_mask = np.ones(ndof, dtype=bool)
         free_mask[self.fixed] = False
-        self.free = np.nonzero(free_mask)[0]
+        # coupled groups: every DOF of a group maps to the unknown of its first DOF
+        master_of = np.arange(ndof)
+        for grp in couplings or []:
+            grp = np.unique(np.asarray(grp, dtype=np.int64))
+            if np.any(~free_mask[grp]):
+                raise MeshError("a coupled DOF group contains fixed DOFs; prescribe the whole group instead")
+            if np.any(master_of[grp] != grp):
+                raise MeshError("coupled DOF groups overlap")
+            master_of[grp] = grp[0]
+        independent = free_mask & (master_of == np.arange(ndof))
+        self.free = np.nonzero(independent)[0]          # DOFs carrying an unknown of their own
         self.n_u = len(self.free)
+        self._map = -np.ones(ndof, dtype=np.int64)       # DOF -> unknown (-1: fixed)
+        self._map[self.free] = np.arange(self.n_u)
+        slaves = free_mask & ~independent
+        self._map[slaves] = self._map[master_of[slaves]]
+        self._mapped = np.nonzero(self._map >= 0)[0]
         npe = pressure_dofs_per_element(space)
         self.p_offset: dict[str, int] = {}
         off = self.n_u
@@ -144,7 +163,7 @@ class Problem:
                 self._weights[o: o + len(k.elems) * npe] = np.repeat(kref / np.cbrt(vol), npe)
         # sparsity of the linear system: [u dofs (ndof) | global p] -> [u_free | p_global]
         reduce = -np.ones(ndof + self.n_p, dtype=np.int64)
-        reduce[self.free] = np.arange(self.n_u)
+        reduce[:ndof] = self._map
         reduce[ndof:] = self.n_u + np.arange(self.n_p)
         blocks = []
         for r, k in zip(regions, self.kernels):
@@ -168,8 +187,23 @@ class Problem:
         u = np.zeros(self.space.ndof)
         if prescribed is not None:
             u[self.fixed] = prescribed
-        u[self.free] = x[: self.n_u]
+        u[self._mapped] = x[: self.n_u][self._map[self._mapped]]
         return u, x[self.n_u:]
+
+    def reduce_force(self, f: np.ndarray) -> np.ndarray:
+        """Restrict a full nodal vector (N) to the displacement unknowns
+        (coupled DOFs summed), shape (n_u,) or (n_u, m)."""
+        idx = self._map[self._mapped]
+        if f.ndim == 1:
+            return np.bincount(idx, weights=f[self._mapped], minlength=self.n_u)
+        return np.stack([np.bincount(idx, weights=f[self._mapped, j], minlength=self.n_u)
+                         for j in range(f.shape[1])], axis=1)
+
+    def expand_increment(self, du: np.ndarray) -> np.ndarray:
+        """Full nodal increment (zero on fixed DOFs) from unknown increments."""
+        out = np.zeros((self.space.ndof,) + du.shape[1:])
+        out[self._mapped] = du[self._map[self._mapped]]
+        return out
 
     def displacement_part(self, x: np.ndarray) -> np.ndarray:
         """The free displacement components of a state-like vector (m)."""
@@ -228,7 +262,7 @@ class Problem:
                     condensed.append(_Condensed(ed, out.Bp, K * k.Minv, self.p_offset[r.name]))
         f_ext = loads.traction * self.dead_load
         e_ext = -float(f_ext @ u)
-        residual = np.concatenate([(f_int - f_ext)[self.free], r_p])
+        residual = np.concatenate([self.reduce_force(f_int - f_ext), r_p])
         K_sys = self.pattern.assemble(values) if tangent else None
         energy = e_mech + e_el + e_ext
         for term in self.extra_terms:
@@ -238,8 +272,8 @@ class Problem:
             if tangent and K_t is not None:
                 K_sys = (K_sys + (sp.triu(K_t) if self.symmetric else K_t)).tocsr()
         zeros_p = np.zeros(self.n - self.n_u)
-        dr_ds = {c: np.concatenate([v[self.free], zeros_p]) for c, v in df.items()}
-        dr_dt = np.concatenate([-self.dead_load[self.free], zeros_p])
+        dr_ds = {c: np.concatenate([self.reduce_force(v), zeros_p]) for c, v in df.items()}
+        dr_dt = np.concatenate([-self.reduce_force(self.dead_load), zeros_p])
         return Evaluation(energy=energy, residual=residual, tangent=K_sys, dr_ds=dr_ds,
                           dr_dtraction=dr_dt, internal_force=f_int,
                           energy_parts={"mechanical": e_mech, "electric": e_el, "external": e_ext},
@@ -266,14 +300,13 @@ class Problem:
                 contrib = np.einsum("eax,eam->exm", c.B, t)
                 for j in range(m):
                     extra[:, j] += np.bincount(c.edofs.ravel(), weights=contrib[:, :, j].ravel(), minlength=ndof)
-            f_sys[: self.n_u] += extra[self.free]
+            f_sys[: self.n_u] += self.reduce_force(extra)
         d_sys = solver.solve(f_sys[:, 0] if m == 1 else f_sys)
         d_sys = d_sys.reshape(self.n_sys, m)
         out = np.zeros((self.n, m))
         out[: self.n_sys] = d_sys
         if ev.condensed:
-            du = np.zeros((ndof, m))
-            du[self.free] = d_sys[: self.n_u]
+            du = self.expand_increment(d_sys[: self.n_u])
             for c in ev.condensed:
                 ne, npe = c.B.shape[0], c.B.shape[1]
                 fp = f[c.offset: c.offset + ne * npe].reshape(ne, npe, m)

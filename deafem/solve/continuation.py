@@ -123,6 +123,7 @@ class State:
     n_negative: int | None
     records: list[IterationRecord]
     arc: float = 0.0          # cumulative scaled arc length
+    det_sign: int | None = None  # sign of det of the tangent (when the inertia is unknown)
 
 
 @dataclass
@@ -176,6 +177,15 @@ class Continuation:
             return None
         return inert[1] - self.problem.n_p
 
+    def _stability(self, state: State) -> tuple:
+        """(negative eigenvalue count, determinant sign) of the tangent at ``state``."""
+        if state.n_negative is None and state.det_sign is None:
+            self._factorized_at(state)
+            state.n_negative = self._negative()
+            if state.n_negative is None:
+                state.det_sign = self.solver.determinant_sign()
+        return state.n_negative, state.det_sign
+
     _fact_state: State | None = None
 
     def _factorized_at(self, state: State) -> None:
@@ -194,6 +204,8 @@ class Continuation:
         """Register a new converged state whose last Newton iteration factorized
         the tangent next to it (or, for zero iterations, nothing)."""
         self._fact_state = state if state.iterations > 0 else None
+        if state.iterations > 0 and state.n_negative is None:
+            state.det_sign = self.solver.determinant_sign()
         return state
 
     def _tangent_direction(self, state: State) -> np.ndarray:
@@ -261,13 +273,23 @@ class Continuation:
                     "load", self._negative() if res.iterations else None, res.records, arc=state.arc + step))
                 if new.iterations == 0:
                     self._factorized_at(new)
-                if self._unit is None:
-                    self._set_scale(new, state)
-                prev, state = state, new
-                yield state
-                if opt.adaptive and res.iterations <= opt.easy_iterations:
-                    dlam = min(dlam * opt.grow, opt.max_step)
-                continue
+                old_s, new_s = self._stability(state), self._stability(new)
+                lost = (old_s[0] is not None and new_s[0] is not None and new_s[0] > old_s[0]) or \
+                       (old_s[0] is None and old_s[1] is not None and new_s[1] is not None and new_s[1] != old_s[1])
+                if lost:
+                    # a load step cannot pass a critical point: a "converged" state past it
+                    # belongs to another branch (or the step jumped over a limit point)
+                    res.reason = (f"stability changed in the step (negative eigenvalues {old_s[0]} -> "
+                                  f"{new_s[0]}): a critical point lies inside it")
+                    self._fact_state = None
+                else:
+                    if self._unit is None:
+                        self._set_scale(new, state)
+                    prev, state = state, new
+                    yield state
+                    if opt.adaptive and res.iterations <= opt.easy_iterations:
+                        dlam = min(dlam * opt.grow, opt.max_step)
+                    continue
             # failure: cut
             self.failed_attempts += 1
             log.info("load step to %s failed (%s); cutting", self.describe(lam_new), res.reason)

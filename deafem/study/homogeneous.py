@@ -5,6 +5,9 @@ Modes: ``equibiaxial`` (lateral faces free, optional equibiaxial dead-load
 prestretch applied before the field) and ``uniaxial_constrained`` (the
 stretch along y held at 1). With ``active_fraction = beta < 1`` the block is
 a laminate: an active layer of thickness ``beta Lz`` under a passive cover.
+The far lateral faces stay plane (the normal displacement of each is one
+unknown), as in a film of large lateral extent, so every layer shares the
+in-plane stretch without free-edge effects.
 
 The run follows the path by continuation (arc-length through the pull-in
 limit point) and compares every state with the closed form of the same
@@ -117,6 +120,9 @@ def build(cfg: Config):
     if cfg.loading.mode == "uniaxial_constrained":
         fixed.append(space.dofs_of(space.nodes_where(lambda x, y, z: np.abs(y - Ly) < tol), [1]))
     fixed = np.unique(np.concatenate(fixed))
+    couplings = [space.dofs_of(space.nodes_where(lambda x, y, z: np.abs(x - Lx) < tol), [0])]
+    if cfg.loading.mode == "equibiaxial":
+        couplings.append(space.dofs_of(space.nodes_where(lambda x, y, z: np.abs(y - Ly) < tol), [1]))
     dead = None
     t_pre = 0.0
     if cfg.loading.prestretch != 1.0:
@@ -125,7 +131,8 @@ def build(cfg: Config):
         fx = face_facets(space, lambda x, y, z: np.abs(x - Lx) < tol)
         fy = face_facets(space, lambda x, y, z: np.abs(y - Ly) < tol)
         dead = dead_traction_load(space, fx, (t_pre, 0, 0)) + dead_traction_load(space, fy, (0, t_pre, 0))
-    problem = Problem(space, regions, fixed, dead_load=dead, symmetric=storage_is_upper(cfg.solver))
+    problem = Problem(space, regions, fixed, couplings=couplings, dead_load=dead,
+                      symmetric=storage_is_upper(cfg.solver))
     faces = {
         "x": space.nodes_where(lambda x, y, z: np.abs(x - Lx) < tol),
         "y": space.nodes_where(lambda x, y, z: np.abs(y - Ly) < tol),

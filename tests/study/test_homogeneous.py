@@ -1,0 +1,94 @@
+"""The homogeneous study against the closed forms of physics.md 5.1-5.3,
+run end to end through the study runner."""
+
+import csv
+import json
+import math
+
+import pytest
+
+from deafem import EPS0
+from deafem.analytic import homogeneous as cf
+from deafem.study import run_study
+
+MU, EPS = 3.0e4, 3.21 * EPS0
+
+
+def study(tmp_path, name, **over):
+    cfg = {"kind": "homogeneous", "name": name,
+           "material": {"mu": "0.03 MPa", "bulk_ratio": 1000.0, "eps_r": 3.21},
+           "block": {"size": ["1 mm", "1 mm", "1 mm"], "elements": [1, 1, 2]},
+           "loading": {"mode": "equibiaxial", "field": {"to": "24 kV/mm", "steps": 12}},
+           "solver": {"rtol": 1e-10, "continue_after_limit": 6},
+           "output": {"vtu": False, "plots": False}}
+    for k, v in over.items():
+        cfg[k] = {**cfg.get(k, {}), **v} if isinstance(v, dict) else v
+    out = run_study(cfg, tmp_path / name, progress=False)
+    summary = json.loads((out / "summary.json").read_text())
+    with (out / "data.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    return summary, rows
+
+
+def test_equibiaxial_pull_in(tmp_path):
+    s, rows = study(tmp_path, "eq")
+    # same model (K/mu = 1000) closed form: FE reproduces it to solver tolerance
+    assert s["max_stretch_error_rel_below_95pct_limit"] < 1e-6
+    assert s["max_field_error_rel_along_path"] < 1e-6
+    lim, ref = s["limit_point"], s["closed_form_limit_point"]
+    assert abs(lim["field_V_per_m"] / ref["field_V_per_m"] - 1) < 0.005
+    assert abs(lim["stretch"] / ref["stretch"] - 1) < 0.01
+    # and the incompressible pull-in of physics.md 5.1 within O(mu/K)
+    assert lim["field_V_per_m"] == pytest.approx(22.332e6, rel=2e-3)
+    assert lim["stretch"] == pytest.approx(2 ** (1 / 3), rel=2e-3)
+    assert s["stop_reason"].startswith("limit point at field 22.3")
+    # past the limit point the stretch keeps rising while the field falls
+    E = [float(r["field_V_per_m"]) for r in rows]
+    lam = [float(r["stretch_1"]) for r in rows]
+    k = max(range(len(E)), key=E.__getitem__)
+    assert k < len(E) - 3
+    assert all(lam[i + 1] > lam[i] for i in range(len(lam) - 1))
+    assert all(E[i + 1] < E[i] for i in range(k + 1, len(E) - 1))
+    assert lam[-1] > ref["stretch"] * 1.1
+
+
+def test_incompressible_mixed_matches_incompressible_closed_form(tmp_path):
+    s, rows = study(tmp_path, "inc", material={"incompressible": True},
+                    loading={"field": {"to": "22 kV/mm", "steps": 11}})
+    assert s["closed_form_model"] == "incompressible"
+    assert s["stop_reason"].startswith("target reached")
+    for r in rows[1:]:
+        E = float(r["field_V_per_m"])
+        lam_cf = cf.stretch_at_field(E, "equibiaxial", MU, math.inf, EPS)
+        assert abs(float(r["stretch_1"]) - lam_cf) / lam_cf < 1e-8
+        # incompressible: lam1 lam2 lam3 = 1 exactly
+        assert float(r["stretch_1"]) ** 2 * float(r["stretch_3"]) == pytest.approx(1.0, abs=1e-10)
+
+
+def test_uniaxial_constrained_has_no_limit_point(tmp_path):
+    s, rows = study(tmp_path, "uni", loading={"mode": "uniaxial_constrained",
+                                              "field": {"to": "22.4 kV/mm", "steps": 8}})
+    assert s["limit_point"] is None and s["closed_form_limit_point"] is None
+    assert s["stop_reason"].startswith("target reached")
+    assert s["max_stretch_error_rel_below_95pct_limit"] < 1e-6
+    assert float(rows[-1]["stretch_2"]) == pytest.approx(1.0, abs=1e-14)
+    # physics.md 5.2 table (incompressible): 1.17499 at 22.4 kV/mm, K/mu = 1000 within 1e-3
+    assert float(rows[-1]["stretch_1"]) == pytest.approx(1.17499, rel=1e-3)
+
+
+def test_laminate_pull_in(tmp_path):
+    """beta = 3/4 (3-cell stack): pull-in at 25.786 kV/mm (physics.md 5.1)."""
+    s, _ = study(tmp_path, "lam", block={"elements": [1, 1, 4], "active_fraction": 0.75},
+                 loading={"field": {"to": "28 kV/mm", "steps": 14}})
+    assert s["limit_point"]["field_V_per_m"] == pytest.approx(s["closed_form_limit_point"]["field_V_per_m"],
+                                                              rel=1e-4)
+    assert s["limit_point"]["field_V_per_m"] == pytest.approx(25.786e6, rel=2e-3)
+
+
+def test_prestretch_lowers_pull_in(tmp_path):
+    """Dead-load prestretch 1.5: pull-in at 8.984 kV/mm, stretch 2.1413 (physics.md 5.3)."""
+    s, _ = study(tmp_path, "pre", loading={"prestretch": 1.5, "field": {"to": "10 kV/mm", "steps": 10}})
+    assert s["limit_point"]["field_V_per_m"] == pytest.approx(s["closed_form_limit_point"]["field_V_per_m"],
+                                                              rel=1e-4)
+    assert s["limit_point"]["field_V_per_m"] == pytest.approx(8.984e6, rel=2e-3)
+    assert s["limit_point"]["stretch"] == pytest.approx(2.14132, rel=2e-3)
