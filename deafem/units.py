@@ -128,6 +128,9 @@ def _parse_unit(unit: str) -> tuple[float, int, tuple[int, ...]]:
         if part in "*/·":
             op = "/" if part == "/" else "*"
             continue
+        if part == "1":      # as in "1/mm"
+            op = "*"
+            continue
         m = _FACTOR_RE.match(part)
         if not m:
             raise UnitError(f"cannot parse unit factor {part!r} in {text!r}")

@@ -85,6 +85,7 @@ class Evaluation:
     dr_dtraction: np.ndarray           # (n,) N
     internal_force: np.ndarray         # (ndof,) full internal force incl. constrained DOFs, N
     energy_parts: dict[str, float]     # 'mechanical', 'electric', 'external' (J)
+    force_scale: float = 0.0           # norm of the element forces assembled in absolute value, N
     condensed: list = field(default_factory=list, repr=False)
 
 
@@ -232,6 +233,7 @@ class Problem:
         sp_ = self.space
         u, _ = self.expand(x, loads.prescribed)
         f_int = np.zeros(sp_.ndof)
+        f_abs = np.zeros(sp_.ndof)
         df = {c: np.zeros(sp_.ndof) for c in self.channels}
         r_p = np.zeros(self.n - self.n_u)
         values = []
@@ -244,6 +246,7 @@ class Problem:
             out = k.evaluate(u, s, pk, tangent=tangent)
             ed = sp_.edofs[k.elems]
             _scatter_add(f_int, ed, out.residual)
+            _scatter_add(f_abs, ed, np.abs(out.residual))
             if r.channel is not None:
                 _scatter_add(df[r.channel], ed, out.residual_field)
             e_mech += out.energy
@@ -277,7 +280,7 @@ class Problem:
         return Evaluation(energy=energy, residual=residual, tangent=K_sys, dr_ds=dr_ds,
                           dr_dtraction=dr_dt, internal_force=f_int,
                           energy_parts={"mechanical": e_mech, "electric": e_el, "external": e_ext},
-                          condensed=condensed)
+                          force_scale=float(np.linalg.norm(f_abs)), condensed=condensed)
 
     def solve_increment(self, ev: Evaluation, solver, rhs: np.ndarray) -> np.ndarray:
         """Solve ``J dx = rhs`` for the full state increment, given ``solver``

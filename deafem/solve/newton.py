@@ -2,8 +2,12 @@
 
 Convergence: ``||r|| <= rtol * r_ref`` (``r_ref`` the residual norm at the
 start of the load step, i.e. the out-of-balance force of the increment) or
-``||r|| <= atol``, or the round-off floor ``||r|| <= 1e-13 ||f_int||`` (the
-internal nodal forces including reactions), below which no solver can go. The line search accepts a step that lowers the total
+``||r|| <= atol``, or the round-off floor ``||r|| <= 1e-12 F`` with ``F``
+the norm of the element forces assembled in absolute value (the sum whose
+cancellation leaves the residual), below which no solver can go; or, once
+``||r|| <= 1e-6 r_ref``, when two iterations make no progress (the residual
+has reached the round-off level, e.g. of a nearly incompressible solid
+under a tiny load; the result says so). The line search accepts a step that lowers the total
 energy (Armijo) or the residual norm (needed near convergence where the
 energy's round-off exceeds its decrease, physics.md 9); for saddle-point
 systems (mixed hybrid) only the residual norm is used.
@@ -27,7 +31,8 @@ from ..fem.problem import Evaluation
 
 log = logging.getLogger(__name__)
 
-ROUNDOFF = 1e-13  # residual floor relative to the internal force norm
+ROUNDOFF = 1e-12  # residual floor relative to the absolute element-force norm
+STAGNATION = 1e-6  # below this fraction of the reference, two iterations without progress = round-off
 
 
 @dataclass
@@ -118,8 +123,13 @@ def newton(problem, loads, x0: np.ndarray, solver, *, options: NewtonOptions | N
         records.append(rec)
         if not math.isfinite(rn):
             return NewtonResult(x, False, it, "residual is not finite", ev, records)
-        if rn <= tol or rn <= ROUNDOFF * float(np.linalg.norm(ev.internal_force)):
+        if rn <= tol or rn <= ROUNDOFF * ev.force_scale:
             return NewtonResult(x, True, it, "converged", ev, records)
+        if len(norms) >= 3 and rn <= STAGNATION * ref and norms[-3] < 10.0 * rn:
+            # deep in the quadratic range yet no progress for two iterations: the
+            # residual is at the round-off level of this problem's forces
+            return NewtonResult(x, True, it, f"converged to round-off (|r| = {rn:.3e} N, requested "
+                                f"{tol:.3e} N)", ev, records)
         if it == opt.max_iter:
             break
         if rn > opt.divergence_factor * max(ref, 1e-300):
