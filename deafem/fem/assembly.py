@@ -4,8 +4,9 @@ A :class:`SparsePattern` is created from blocks of element index arrays
 (rows, cols per element entry). It computes the CSR structure of the reduced
 system (constrained DOFs removed; optionally only the upper triangle for
 symmetric solvers) and, per block, the map from element-matrix entries to
-CSR data positions. Each Newton iteration then only scatters values with
-``np.bincount``: no index sorting, no COO-to-CSR conversion.
+CSR data positions. Each Newton iteration then only sums values into the CSR data with one
+precomputed 0/1 sparse matrix per block (``data = S @ values``, a gather
+and sum in compiled code): no index sorting, no COO-to-CSR conversion.
 """
 
 from __future__ import annotations
@@ -18,8 +19,7 @@ import scipy.sparse as sp
 
 @dataclass
 class _Block:
-    keep: np.ndarray      # flat positions of kept entries in the block's value array
-    target: np.ndarray    # CSR data index of each kept entry
+    S: sp.csr_matrix      # (nnz, size) 0/1: CSR data position <- block value entry
     size: int             # number of entries of the block's value array
 
 
@@ -58,7 +58,9 @@ class SparsePattern:
         self.blocks: list[_Block] = []
         start = 0
         for keep, keys, size in prepared:
-            self.blocks.append(_Block(keep=keep, target=inv[start:start + len(keys)], size=size))
+            target = inv[start:start + len(keys)]
+            S = sp.csr_matrix((np.ones(len(keep)), (target, keep)), shape=(self.nnz, size))
+            self.blocks.append(_Block(S=S, size=size))
             start += len(keys)
 
     def assemble(self, values: list[np.ndarray]) -> sp.csr_matrix:
@@ -71,7 +73,7 @@ class SparsePattern:
             flat = vals.reshape(-1)
             if flat.size != blk.size:
                 raise ValueError(f"block has {flat.size} values, pattern expects {blk.size}")
-            data += np.bincount(blk.target, weights=flat[blk.keep], minlength=self.nnz)
+            data += blk.S @ flat
         return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
 
 

@@ -103,6 +103,11 @@ class RegionKernel:
         self.active = material.dielectric is not None
         nb = space.nb
         self.nloc = 3 * nb
+        # region-local copies of the gradient layouts: chunks are then views, not gathers
+        e = self.elems
+        self.G, self.Gw, self.GT, self.GwT, self.GwTL = (np.ascontiguousarray(a[e]) for a in
+                                                         (space.G, space.Gw, space.GT, space.GwT, space.GwTL))
+        self.w = np.ascontiguousarray(space.w[e])
 
     # ------------------------------------------------------------------
     def evaluate(self, u: np.ndarray, s: float = 0.0, p: np.ndarray | None = None, *,
@@ -136,11 +141,10 @@ class RegionKernel:
         ue_all = u[sp.edofs[self.elems]].reshape(ne, nb, 3)
         for c0 in range(0, ne, CHUNK):
             c1 = min(c0 + CHUNK, ne)
-            el = self.elems[c0:c1]
             n = c1 - c0
-            G = sp.G[el]                       # (n, q, a, J)
-            Gw = sp.Gw[el]
-            w = sp.w[el]                       # (n, q)
+            G = self.G[c0:c1]                  # (n, q, a, J)
+            Gw = self.Gw[c0:c1]
+            w = self.w[c0:c1]                  # (n, q)
             Fb = np.matmul(ue_all[c0:c1].transpose(0, 2, 1)[:, None], G)  # (n, q, i, J)
             Fb[..., 0, 0] += 1.0
             Fb[..., 1, 1] += 1.0
@@ -176,26 +180,29 @@ class RegionKernel:
             energy_f += float(wf @ ef) if ef is not None else 0.0
             # residual: r[e, a, i] = sum_q,J Gw[e,q,a,J] P[e,q,i,J]
             Pb = P.reshape(3, 3, n, nq).transpose(2, 3, 1, 0)    # (n, q, J, i)
-            GwT = sp.GwT[el]                                       # (n, a, q*J)
+            GwT = self.GwT[c0:c1]                                  # (n, a, q*J)
             res[c0:c1] = np.matmul(GwT, Pb.reshape(n, nq * 3, 3)).reshape(n, nloc)
             if Pf is not None:
                 Pfb = Pf.reshape(3, 3, n, nq).transpose(2, 3, 1, 0)
                 res_f[c0:c1] = np.matmul(GwT, Pfb.reshape(n, nq * 3, 3)).reshape(n, nloc)
-            if tangent:
-                # V[e,q,(J,i,k),b] = sum_L A[i,J,k,L] Gw[e,q,b,L];  K[e,a,(i,k,b)] = sum_(q,J) G[e,q,a,J] V
-                Ab = A.reshape(3, 3, 3, 3, n, nq).transpose(4, 5, 1, 0, 2, 3).reshape(n, nq, 27, 3)
-                V = np.matmul(Ab, sp.GwTL[el])                      # (n, q, 27, b)
-                Kt[c0:c1] = np.matmul(sp.GT[el], V.reshape(n, nq * 3, 9 * nb)).reshape(n, nb, 3, 3, nb)
             if hybrid:
                 # D[e,q,a,i] = sum_J Gw[e,q,a,J] (J H)[e,q,i,J];  B = sum_q Q[q,:] D
                 JH = (J * H).reshape(3, 3, n, nq).transpose(2, 3, 1, 0)   # (n, q, J, i)
                 D = np.matmul(Gw, JH).reshape(n, nq, nloc)                # (n, q, a*3+i)
                 B = np.einsum("qa,eqx->eax", self.Q, D)
                 Bp[c0:c1] = B
-                if self.local and tangent:
-                    MB = np.matmul(self.Minv[c0:c1], B)
-                    Kc = solid.K * np.matmul(B.transpose(0, 2, 1), MB)       # [(a,i),(b,k)]
-                    Kt[c0:c1] += Kc.reshape(n, nb, 3, nb, 3).transpose(0, 1, 2, 4, 3)
+            if tangent:
+                # V[e,q,(J,i,k),b] = sum_L S[i,J,k,L] Gw[e,q,b,L];  K[e,a,(i,k,b)] = sum_(q,J) G[e,q,a,J] V
+                Ab = A.reshape(3, 3, 3, 3, n, nq).transpose(4, 5, 1, 0, 2, 3).reshape(n, nq, 27, 3)
+                V = np.matmul(Ab, self.GwTL[c0:c1])                 # (n, q, 27, b)
+                Ks = np.matmul(self.GT[c0:c1], V.reshape(n, nq * 3, 9 * nb)).reshape(n, nb, 3, 3, nb)
+                if self.local:
+                    # condensation K B^T M^-1 B, symmetric: half of it before symmetrizing,
+                    # its columns ordered (k, b) to match the [a, i, k, b] layout
+                    MB = np.matmul(self.Minv[c0:c1], B).reshape(n, npe, nb, 3).transpose(0, 1, 3, 2)
+                    Kc = np.matmul(B.transpose(0, 2, 1), MB.reshape(n, npe, 3 * nb))
+                    Ks += (0.5 * solid.K) * Kc.reshape(n, nb, 3, 3, nb)
+                Kt[c0:c1] = Ks + Ks.transpose(0, 4, 3, 2, 1)          # K(S) + K(S)^T
         return RegionOutput(energy=energy, residual=res, residual_field=res_f, tangent=Kt,
                             energy_field=energy_f, Bp=Bp, g=gv)
 
@@ -212,9 +219,11 @@ class RegionKernel:
 
 
 def _stress_tangent(F, J, H, mu, pv, a_hh, a_hx, eps, direction, s, tangent):
-    """Fused first Piola stress and tangent of neo-Hookean + volumetric +
-    electric terms at field load ``s`` (the reference implementation is
-    :mod:`deafem.materials`; tests check that both agree).
+    """Fused first Piola stress and *half* tangent of neo-Hookean +
+    volumetric + electric terms at field load ``s``: the returned ``A`` is
+    ``S`` with ``dP/dF = S + S^T`` (major transpose, ``S^T_iJkL = S_kLiJ``).
+    The reference implementation is :mod:`deafem.materials`; tests check that
+    ``S + S^T`` equals it.
 
     ``pv`` is the volumetric pressure (``U'(J)`` or the hybrid ``p``), with
     tangent coefficients ``a_hh`` (of ``H x H``) and ``a_hx`` (of ``H_iL H_kJ``,
@@ -244,14 +253,14 @@ def _stress_tangent(F, J, H, mu, pv, a_hh, a_hx, eps, direction, s, tangent):
         kappa = s * eps * J
         Z += (-0.25 * kappa * ee) * H + kappa * eg
         Zx += (0.25 * kappa * ee) * H - kappa * eg
+    # A = S + S^T (major transpose) with S = H x Z + H [x] Zx + c/2 II + kappa/2 e Cinv e:
+    # the tangent contraction is linear, so K(A) = K(S) + K(S)^T and S suffices
     A = outer(H, Z)
-    A += outer(Z, H)
     A += outer_crossed(H, Zx)
-    A += outer_crossed(Zx, H)
     for i in range(3):
         for J_ in range(3):
-            A[i, J_, i, J_] += c
+            A[i, J_, i, J_] += 0.5 * c
     if kappa is not None:
         Cinv = np.einsum("mj...,ml...->jl...", H, H)
-        A -= kappa * e[:, None, None, None] * Cinv[None, :, None, :] * e[None, None, :, None]
+        A -= (0.5 * kappa) * e[:, None, None, None] * Cinv[None, :, None, :] * e[None, None, :, None]
     return P, A, Pf, ef

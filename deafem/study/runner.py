@@ -62,6 +62,9 @@ def load_study(source: str | Path | dict, *, name: str | None = None):
         path = Path(source)
         data, src = load_toml(path), str(path)
         study_name = name or data.get("name") or path.stem
+    if "sweep" in data:
+        raise ConfigError(f"{src}: this study has a [sweep] table; run it with 'deafem sweep', "
+                          "or remove the table to run a single point")
     kind = data.get("kind")
     if kind is None:
         raise ConfigError(f"{src}: kind: required key is missing; allowed kinds: {', '.join(sorted(KINDS))}")

@@ -24,7 +24,8 @@ def test_fused_kernel_equals_reference_materials(rng):
     N = np.array([0.0, 0.0, 1.0])
     s = (1.7e7) ** 2
     dU, d2U = solid.dU(J), solid.d2U(J)
-    P, A, Pf, ef = _stress_tangent(F, J, H, solid.mu, dU, d2U * J * J + dU * J, dU * J, diel.eps, N, s, True)
+    P, S, Pf, ef = _stress_tangent(F, J, H, solid.mu, dU, d2U * J * J + dU * J, dU * J, diel.eps, N, s, True)
+    A = S + S.transpose(2, 3, 0, 1, 4)
     E0 = math.sqrt(s) * N
     P_ref = solid.stress(F) + diel.stress(F, E0)
     A_ref = solid.tangent(F) + diel.tangent(F, E0)
