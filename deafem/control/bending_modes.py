@@ -126,6 +126,55 @@ def _bvp_tip(kappa: complex, L: float, z0_fixed, z0_free_idx, end_rows, end_rhs)
     return (E @ z0)[0]
 
 
+def _tip_response_series(kappa, L, rs, ts):
+    """:func:`_tip_response` from the power series of the fundamental matrix,
+    ``E_ij(L) = sum_m kappa^m L^(4m+j-i) / (4m+j-i)!`` (accurate for small ``|kappa| L^4``)."""
+    from math import factorial
+
+    E = np.zeros((4, 4, kappa.size), dtype=complex)
+    for i in range(4):
+        for j in range(4):
+            for m in range(30):
+                n = 4 * m + j - i
+                if n >= 0:
+                    E[i, j] += kappa**m * L**n / factorial(n)
+    det = E[2, 2] * E[3, 3] - E[2, 3] * E[3, 2]
+    r2, r3 = -E[2, 1] * rs, ts - E[3, 1] * rs
+    alpha = (r2 * E[3, 3] - E[2, 3] * r3) / det
+    beta = (E[2, 2] * r3 - E[3, 2] * r2) / det
+    return E[0, 1] * rs + E[0, 2] * alpha + E[0, 3] * beta
+
+
+def _tip_response(kappa, L: float, root_slope, tip_shear) -> np.ndarray:
+    """Tip value ``X(L)`` of ``X'''' = kappa X`` on [0, L] with ``X(0) = 0``,
+    ``X'(0) = root_slope``, ``X''(L) = 0``, ``X'''(L) = tip_shear`` (arrays over ``kappa``).
+
+    Uses the exponentials ``exp(r_k (y - y_k))`` of the four roots
+    ``r_k = kappa^(1/4) i^k`` anchored at the end where each decays
+    (``y_k = L`` if Re r_k > 0 else 0), so the 4x4 systems stay well
+    conditioned for large ``|kappa| L^4``; for ``|kappa| L^4 < 4`` (where the
+    roots nearly coincide) the power series of the fundamental matrix is used."""
+    kappa = np.asarray(kappa, dtype=complex).ravel()
+    rs = np.broadcast_to(np.asarray(root_slope, dtype=complex), kappa.shape)
+    ts = np.broadcast_to(np.asarray(tip_shear, dtype=complex), kappa.shape)
+    out = np.empty(kappa.shape, dtype=complex)
+    small = np.abs(kappa) * L**4 < 4.0
+    if np.any(small):
+        out[small] = _tip_response_series(kappa[small], L, rs[small], ts[small])
+    big = ~small
+    if np.any(big):
+        lam = kappa[big] ** 0.25
+        r = lam[:, None] * np.array([1.0, 1j, -1.0, -1j])[None, :]
+        yk = np.where(r.real > 0, L, 0.0)
+        e0 = np.exp(-r * yk)
+        eL = np.exp(r * (L - yk))
+        M = np.stack([e0, r * e0, r**2 * eL, r**3 * eL], axis=1)
+        rhs = np.stack([np.zeros_like(lam), rs[big], np.zeros_like(lam), ts[big]], axis=1)
+        c = np.linalg.solve(M, rhs[..., None])[..., 0]
+        out[big] = np.sum(c * eL, axis=1)
+    return out
+
+
 def beam_tip_tf(s, L: float, a_b: float, b_b: float, p: float = 0.0,
                 input: str = "root_slope") -> np.ndarray:
     """Exact transfer function from the boundary input to the tip deflection
@@ -138,16 +187,15 @@ def beam_tip_tf(s, L: float, a_b: float, b_b: float, p: float = 0.0,
       (``u`` in m^-2, the Remark-2 form); units m^3; ``P(0) = -L^3/3`` for ``p = 0``.
 
     ``p = 0`` is the plant ``P(s)``; ``p > 0`` the homogeneous observer half
-    ``G_c(s)`` (52). Evaluated from the 4x4 matrix exponential for each
-    complex ``s`` (1/s)."""
-    s = np.atleast_1d(np.asarray(s, dtype=complex))
-    out = np.empty(s.shape, dtype=complex)
-    for i, si in enumerate(s.ravel()):
-        kappa = -(si**2 / (b_b * si + a_b) + p)
-        if input == "root_slope":
-            out.flat[i] = _bvp_tip(kappa, L, [0, 1, 0, 0], (2, 3), [2, 3], [0, 0])
-        elif input == "tip_force":
-            out.flat[i] = _bvp_tip(kappa, L, [0, 0, 0, 0], (2, 3), [2, 3], [0, a_b / (b_b * si + a_b)])
-        else:
-            raise ValueError(f"input must be 'root_slope' or 'tip_force', not {input!r}")
-    return out
+    ``G_c(s)`` (52). Vectorised over complex ``s`` (1/s)."""
+    s = np.asarray(s, dtype=complex)
+    shape = np.atleast_1d(s).shape
+    s = np.atleast_1d(s).ravel()
+    kappa = -(s**2 / (b_b * s + a_b) + p)
+    if input == "root_slope":
+        out = _tip_response(kappa, L, 1.0, 0.0)
+    elif input == "tip_force":
+        out = _tip_response(kappa, L, 0.0, a_b / (b_b * s + a_b))
+    else:
+        raise ValueError(f"input must be 'root_slope' or 'tip_force', not {input!r}")
+    return out.reshape(shape)

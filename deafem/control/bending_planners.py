@@ -51,17 +51,17 @@ class LinearController:
         """Transfer function from ``R_h`` (or ``R``, ``channel = "R"``) to ``u``
         at complex ``s`` (1/s): ``C(sI - A)^{-1}(B_0 + s B_1) + D_0 + s D_1``."""
         i0 = W_INPUTS.index(channel)
-        s = np.atleast_1d(np.asarray(s, dtype=complex))
+        s = np.asarray(s, dtype=complex)
+        shape = np.atleast_1d(s).shape
+        s = np.atleast_1d(s).ravel()
         b0, b1 = self.B[:, i0], self.B[:, i0 + 1]
-        d0, d1 = self.D[0, i0], self.D[0, i0 + 1]
-        out = np.empty(s.shape, dtype=complex)
+        out = self.D[0, i0] + s * self.D[0, i0 + 1]
         n = self.n_states
-        for k, sk in enumerate(s.ravel()):
-            val = d0 + sk * d1
-            if n:
-                val += self.C[0] @ np.linalg.solve(sk * np.eye(n) - self.A, b0 + sk * b1)
-            out.flat[k] = val
-        return out
+        if n:
+            Z = s[:, None, None] * np.eye(n)[None] - self.A[None]
+            rhs = (b0[None, :] + s[:, None] * b1[None, :])[..., None]
+            out = out + np.einsum("j,kj->k", self.C[0], np.linalg.solve(Z, rhs)[..., 0])
+        return out.reshape(shape)
 
     def static_gain(self, channel: str = "R_h") -> float:
         """``K(0) = u / R_h`` in steady state (rad/m or m^-3)."""
