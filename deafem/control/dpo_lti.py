@@ -31,7 +31,7 @@ import scipy.linalg as sla
 from scipy import signal
 
 from .projection import project_ball
-from .twist_plant import Reference, TwistBasis, TwistOperator, extract_linear, integrate
+from .twist_plant import Reference, TwistBasis, TwistOperator, extract_linear, fd_jacobian, integrate
 
 
 # ===========================================================================
@@ -371,9 +371,12 @@ class DPOExampleLoop:
             self._project = True
 
     def simulate(self, t_eval, x0=None) -> np.ndarray:
-        """States ``(len(t_eval), n_state)`` from rest (Radau, exact Jacobian of the unprojected loop)."""
+        """States ``(len(t_eval), n_state)`` from rest (Radau). The linear variants use their exact
+        state matrix; the projected adaptive one a vectorized difference Jacobian (exact on the affine part)."""
         x0 = np.zeros(self.n_state) if x0 is None else x0
-        return integrate(self.rhs, x0, t_eval, jac=self.matrix())
+        if self.adaptive is None:
+            return integrate(self.rhs, x0, t_eval, jac=self.matrix())
+        return integrate(self.rhs, x0, t_eval, jac=lambda t, x: fd_jacobian(self.rhs, t, x))
 
     # -- transfer functions of the discretized loop (for the Delta(s) check) --
     def transfer_functions(self, s):
