@@ -41,9 +41,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     b = sub.add_parser("bench", help="benchmark the FE core on the reference stiffened plate")
     b.add_argument("--vs", choices=["felupe"], help="also run the identical problem in FElupe")
-    b.add_argument("--element", choices=["hex20", "hex27", "hex8"], default="hex20")
+    b.add_argument("--element", choices=["hex20", "hex27", "hex8"], default="hex20",
+                   help="quadratic serendipity (hex20, default), Lagrange (hex27) or trilinear (hex8)")
     b.add_argument("--solver", choices=["auto", "pardiso", "scipy"], default="auto")
-    b.add_argument("--formulation", choices=["hybrid", "displacement"], default="hybrid")
+    b.add_argument("--formulation", choices=["hybrid", "displacement"], default="displacement",
+                   help="displacement (default) is the problem the reference codes solved")
+    b.add_argument("--predictor", choices=["tangent", "secant", "none"], default="tangent",
+                   help="load-step predictor ('none' starts each step from the previous solution)")
+    b.add_argument("--json", help="also write the results to this JSON file")
     b.set_defaults(func=_cmd_bench)
     return p
 

@@ -1,5 +1,15 @@
 """Newton's method with a consistent tangent and a backtracking line search.
 
+Line search (``NewtonOptions.line_search``): ``"safeguard"`` (default)
+keeps the full Newton step unless the trial state is invalid (det F <= 0,
+non-finite) or the residual grows more than ``max_growth`` times; on the
+reference plate the first full step of a load step often raises energy and
+residual yet Newton converges in the next iterations, and an energy search
+that rejects it doubles the iteration count (10/11/17/20 against 4/5/5/6/6
+per step). ``"energy"`` requires an Armijo decrease of the total energy or a
+lower residual norm (physics.md 9; not for carried hybrid pressures, whose
+steps descend no energy); ``"off"`` takes full steps always.
+
 Convergence: ``||r|| <= rtol * r_ref`` (``r_ref`` the residual norm at the
 start of the load step, i.e. the out-of-balance force of the increment) or
 ``||r|| <= atol``, or the round-off floor ``||r|| <= 1e-12 F`` with ``F``
@@ -43,10 +53,14 @@ class NewtonOptions:
     rtol: float = 1e-8
     atol: float = 0.0
     max_iter: int = 30
-    line_search: bool = True
+    line_search: str = "safeguard"
     max_backtracks: int = 8
-    max_growth: float = 100.0
+    max_growth: float = 1e3
     divergence_factor: float = 1e10
+
+    def __post_init__(self):
+        if self.line_search not in ("safeguard", "energy", "off"):
+            raise ValueError(f"line_search must be safeguard, energy or off, got {self.line_search!r}")
 
 
 @dataclass
@@ -97,15 +111,11 @@ def newton(problem, loads, x0: np.ndarray, solver, *, options: NewtonOptions | N
     the reference residual norm (N) of the relative tolerance (default: the
     residual at ``x0``); ``first`` may pass an evaluation at ``x0``.
 
-    Line search: with carried hybrid pressures (``problem.n > problem.n_u``)
-    the Newton step is not a descent direction of any energy, so the search
-    is a safeguard only: the full step is kept unless the residual norm grows
-    more than ``max_growth`` times; otherwise the energy (Armijo) or a lower
-    residual norm is required."""
+    See the module docstring for the line-search modes."""
     opt = options or NewtonOptions()
     evaluate = lambda x, t: problem.evaluate(x, loads, tangent=t)
     norm = problem.norm
-    carried = problem.n > problem.n_u
+    energy_search = opt.line_search == "energy" and problem.n == problem.n_u
     x = np.array(x0, dtype=float)
     records: list[IterationRecord] = []
     t0 = time.perf_counter()
@@ -170,13 +180,13 @@ def newton(problem, loads, x0: np.ndarray, solver, *, options: NewtonOptions | N
             if not math.isfinite(rn_t):
                 alpha *= 0.5
                 continue
-            if not opt.line_search or rn_t < rn or (carried and rn_t <= opt.max_growth * rn):
+            if opt.line_search == "off" or rn_t < rn or (not energy_search and rn_t <= opt.max_growth * rn):
                 accepted = True
                 break
-            if not carried and g0 < 0 and ev_t.energy <= ev.energy + 1e-4 * alpha * g0:
+            if energy_search and g0 < 0 and ev_t.energy <= ev.energy + 1e-4 * alpha * g0:
                 accepted = True
                 break
-            if not carried and g0 < 0:
+            if energy_search and g0 < 0:
                 denom = 2.0 * (ev_t.energy - ev.energy - g0 * alpha)
                 a_new = -g0 * alpha * alpha / denom if denom > 0 else 0.5 * alpha
                 alpha = min(max(a_new, 0.1 * alpha), 0.5 * alpha)

@@ -68,7 +68,7 @@ def test_newton_converges_quadratically():
         norms = [r.residual_norm for r in st.records]
         # round-off level: where further iterations from the solution stagnate
         stag = newton(problem, st.loads, st.x, make_solver("scipy"),
-                      options=NewtonOptions(rtol=0.0, atol=0.0, max_iter=3, line_search=False))
+                      options=NewtonOptions(rtol=0.0, atol=0.0, max_iter=3, line_search="off"))
         floor = float(np.median(stag.residual_norms))
         above = [v for v in norms if v > 100 * floor]
         assert len(above) >= 3, (norms, floor)
