@@ -128,21 +128,22 @@ def _bvp_tip(kappa: complex, L: float, z0_fixed, z0_free_idx, end_rows, end_rhs)
 
 def _tip_response_series(kappa, L, rs, ts):
     """:func:`_tip_response` from the power series of the fundamental matrix,
-    ``E_ij(L) = sum_m kappa^m L^(4m+j-i) / (4m+j-i)!`` (accurate for small ``|kappa| L^4``)."""
+    ``E_ij(L) = S_{j-i}``, ``S_d = sum_m kappa^m L^(4m+d) / (4m+d)!`` over
+    ``4m + d >= 0`` (accurate for small ``|kappa| L^4``; Horner in ``kappa L^4``)."""
     from math import factorial
 
-    E = np.zeros((4, 4, kappa.size), dtype=complex)
-    for i in range(4):
-        for j in range(4):
-            for m in range(30):
-                n = 4 * m + j - i
-                if n >= 0:
-                    E[i, j] += kappa**m * L**n / factorial(n)
-    det = E[2, 2] * E[3, 3] - E[2, 3] * E[3, 2]
-    r2, r3 = -E[2, 1] * rs, ts - E[3, 1] * rs
-    alpha = (r2 * E[3, 3] - E[2, 3] * r3) / det
-    beta = (E[2, 2] * r3 - E[3, 2] * r2) / det
-    return E[0, 1] * rs + E[0, 2] * alpha + E[0, 3] * beta
+    x = kappa * L**4
+    S = {}
+    for d in range(-3, 4):
+        m0 = 0 if d >= 0 else 1
+        coef = [0.0] * m0 + [1.0 / factorial(4 * m + d) for m in range(m0, 24)]
+        S[d] = L**d * np.polynomial.polynomial.polyval(x, coef)
+    E = lambda i, j: S[j - i]  # noqa: E731
+    det = E(2, 2) * E(3, 3) - E(2, 3) * E(3, 2)
+    r2, r3 = -E(2, 1) * rs, ts - E(3, 1) * rs
+    alpha = (r2 * E(3, 3) - E(2, 3) * r3) / det
+    beta = (E(2, 2) * r3 - E(3, 2) * r2) / det
+    return E(0, 1) * rs + E(0, 2) * alpha + E(0, 3) * beta
 
 
 def _tip_response(kappa, L: float, root_slope, tip_shear) -> np.ndarray:
