@@ -18,7 +18,7 @@ import scipy.linalg as sla
 from scipy.integrate import cumulative_trapezoid, trapezoid
 
 from .twist_kernel import feedback_weight, kernel_root, kernel_root_dy
-from .twist_plant import Reference, TwistOperator, extract_linear, full_coefficients, integrate
+from .twist_plant import Reference, TwistOperator, extract_linear, full_coefficients, simulate_linear
 
 
 class BacksteppingController:
@@ -228,8 +228,9 @@ class BacksteppingLoop:
         return x0
 
     def simulate(self, x0, t_eval) -> np.ndarray:
-        """States ``(len(t_eval), n_state)`` by Radau with the exact Jacobian."""
-        return integrate(self.rhs, x0, t_eval, jac=self.matrix())
+        """States ``(len(t_eval), n_state)``: exact propagation for a constant reference on a uniform
+        grid, otherwise Radau with the exact Jacobian."""
+        return simulate_linear(self.rhs, self.n_state, x0, t_eval, self.reference.kind == "constant")
 
     def full(self, t_eval, X) -> np.ndarray:
         """Full coefficients ``z = [U, q]`` per time (rows)."""

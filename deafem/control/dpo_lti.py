@@ -31,7 +31,8 @@ import scipy.linalg as sla
 from scipy import signal
 
 from .projection import project_ball
-from .twist_plant import Reference, TwistBasis, TwistOperator, extract_linear, fd_jacobian, integrate
+from .twist_plant import (Reference, TwistBasis, TwistOperator, extract_linear, fd_jacobian, integrate,
+                          simulate_linear)
 
 
 # ===========================================================================
@@ -371,11 +372,12 @@ class DPOExampleLoop:
             self._project = True
 
     def simulate(self, t_eval, x0=None) -> np.ndarray:
-        """States ``(len(t_eval), n_state)`` from rest (Radau). The linear variants use their exact
-        state matrix; the projected adaptive one a vectorized difference Jacobian (exact on the affine part)."""
+        """States ``(len(t_eval), n_state)`` from rest. The linear variants are propagated exactly for a
+        constant reference, else by Radau with their exact state matrix; the projected adaptive one by
+        Radau with a vectorized difference Jacobian (exact on the affine part)."""
         x0 = np.zeros(self.n_state) if x0 is None else x0
         if self.adaptive is None:
-            return integrate(self.rhs, x0, t_eval, jac=self.matrix())
+            return simulate_linear(self.rhs, self.n_state, x0, t_eval, self.reference.kind == "constant")
         return integrate(self.rhs, x0, t_eval, jac=lambda t, x: fd_jacobian(self.rhs, t, x))
 
     # -- transfer functions of the discretized loop (for the Delta(s) check) --

@@ -120,9 +120,9 @@ class PMapParams(StrictModel):
     """Closed-loop stability of the [D] example versus ``p`` per ``Fhat`` variant and synthesis."""
 
     plant: ExamplePlant = ExamplePlant()
-    p_min: float = 0.0
-    p_max: float = 3000.0
-    n_p: int = Field(121, ge=3)
+    p_min: float = Field(-240.0, description="just above -pi^2/(4L^2) = -246.7, where the observer error turns unstable")
+    p_max: float = 20000.0
+    n_p: int = Field(203, ge=3)
     fhat_variants: list[Literal["exact", "none", "adaptive"]] = ["exact", "none", "adaptive"]
     syntheses: list[Literal["polynomial", "filter"]] = ["polynomial", "filter"]
     adaptive: AdaptiveBlock = AdaptiveBlock()
@@ -130,8 +130,9 @@ class PMapParams(StrictModel):
     zeta: float = Field(0.7, gt=0)
     omega_sweep: list[float] = [20.0, 50.0, 100.0, 200.0, 500.0]
     omega_sweep_p: list[float] = [300.0, 500.0, 1000.0]
-    discretization: Discretization = Discretization(kind="fe", n=8, order=2)
-    check: Discretization = Discretization(kind="fe", n=16, order=2)
+    static_gain_p: list[float] = Field([500.0, 1000.0, 5000.0], description="p (1/m^2) at which y/r is reported")
+    discretization: Discretization = Discretization(kind="fe", n=12, order=2)
+    check: Discretization = Discretization(kind="fe", n=24, order=2)
 
 
 def run_p_map(prm: PMapParams, folder, progress: bool) -> dict:
@@ -165,9 +166,14 @@ def run_p_map(prm: PMapParams, folder, progress: bool) -> dict:
                 lo, hi = max(prm.p_min, e - h), min(prm.p_max, e + h)
                 c = crossings(fc, np.linspace(lo, hi, 5))
                 edges_check.append(c[0] if c else None)
+            gains = {}
+            for p in prm.static_gain_p:
+                ex = prm.plant.params(p)
+                lp = DPOExampleLoop(basis, ex, _synthesis(kind, ex, prm.omega, prm.zeta), fhat, adaptive=ad)
+                gains[f"p_{p:g}"] = {"stable": bool(spectral_abscissa(lp.matrix()) < 0), "y_over_r": lp.dc_gain()}
             ranges[name] = {"stable_intervals_p_per_m2": stable_intervals(grid, vals, edges),
                             "edges_p_per_m2": edges, f"edges_{prm.check.label()}_p_per_m2": edges_check,
-                            "stable_at_p500": bool(f(500.0) < 0)}
+                            "static_gain_y_over_r": gains}
     omega_table = {}
     if "filter" in prm.syntheses:
         for fhat in prm.fhat_variants:
@@ -175,7 +181,7 @@ def run_p_map(prm: PMapParams, folder, progress: bool) -> dict:
                 basis, prm.plant.params(p), FilterSynthesis(prm.plant.params(p), w, prm.zeta), fhat,
                 adaptive=ad).matrix()) for p in prm.omega_sweep_p} for w in prm.omega_sweep}
     folder.write_table("data.csv", cols)
-    plot_time_histories(grid, {"max Re(lambda) (1/s), clipped to +-30": curves}, folder.plots / "map.png",
+    plot_time_histories(grid, {"max Re(lambda) (1/s)\n(clipped to +-30)": curves}, folder.plots / "map.png",
                         xlabel="observer gain p (1/m^2)", title="[D] example: closed-loop stability vs p")
     return {
         "units": "p in 1/m^2, eigenvalues in 1/s (SI plant of [D](27))",
@@ -185,7 +191,9 @@ def run_p_map(prm: PMapParams, folder, progress: bool) -> dict:
         "filter_spectral_abscissa_vs_omega_per_s": omega_table,
         "note": ("stable sets computed from closed-loop eigenvalues on the grid (edges refined by Brent's method, "
                  "and re-located on the finer check basis); the adaptive variant is linearised with the "
-                 "projection inactive. Intervals ending at p_min or p_max are open-ended within the sweep."),
+                 "projection inactive. Intervals ending at p_min or p_max are open-ended within the sweep. "
+                 "The static gain y/r is that of the linear loop (meaningful only where it is stable); without "
+                 "Fhat the observer error is driven by M theta and the output does not track."),
         "stop_reason": f"swept {prm.n_p} values of p for {len(ranges)} controller/Fhat combinations",
     }
 

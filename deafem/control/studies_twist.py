@@ -75,7 +75,8 @@ def run_fig5(prm: Fig5Params, folder, progress: bool) -> dict:
     theta0 = lambda x: prm.theta0_sine * np.sin(np.pi * x / (2 * L)) + prm.theta0_const  # noqa: E731
     basis, check_basis = prm.discretization.make(L), prm.check.make(L)
     cols = {"t_s": t}
-    hist = {"L2 norm of theta (rad m^0.5)": {}, "root twist U (rad)": {}, "tip twist (rad)": {}}
+    hist = {"log10 L2 norm of\ntheta (rad m^0.5)": {}}
+    stable_hist = {"root twist U (rad)": {}, "tip twist (rad)": {}}
     cases = {}
     for name, p, M, kind in _fig5_cases(prm):
         op = TwistOperator(basis, a, b, M)
@@ -88,13 +89,15 @@ def run_fig5(prm: Fig5Params, folder, progress: bool) -> dict:
         cols[f"U_root_{name}_rad"] = Z[:, 0]
         cols[f"theta_tip_{name}_rad"] = Z @ op.tip
         cols[f"lift_int_theta_{name}_rad_m"] = Z @ op.lift
-        hist["L2 norm of theta (rad m^0.5)"][name] = norm
-        hist["root twist U (rad)"][name] = Z[:, 0]
-        hist["tip twist (rad)"][name] = Z @ op.tip
-        write_profiles(folder, f"profiles_{name}", y, t, _profiles(op, Z, y), ylabel="twist theta (rad)",
-                       title=f"backstepping, M/a = {prm.M_over_a:g} 1/m^2 ({kind}), p = {p:g} 1/m^2")
+        hist["log10 L2 norm of\ntheta (rad m^0.5)"][name] = np.log10(norm)
         lam = np.linalg.eigvals(J)
         sa = float(np.max(lam.real))
+        if sa < 0:
+            stable_hist["root twist U (rad)"][name] = Z[:, 0]
+            stable_hist["tip twist (rad)"][name] = Z @ op.tip
+        write_profiles(folder, f"profiles_{name}", y, t, _profiles(op, Z, y), ylabel="twist theta (rad)",
+                       title=f"backstepping, M/a = {prm.M_over_a:g} 1/m^2 ({kind}), p = {p:g} 1/m^2",
+                       spacing="quadratic" if sa < 0 else "linear")
         check_sa = spectral_abscissa(BacksteppingLoop(TwistOperator(check_basis, a, b, M),
                                                       BacksteppingController(p, L)).matrix())
         info = {
@@ -111,6 +114,9 @@ def run_fig5(prm: Fig5Params, folder, progress: bool) -> dict:
     folder.write_table("data.csv", cols)
     plot_time_histories(t, hist, folder.plots / "histories.png",
                         title=f"[W] Fig. 5: backstepping regulation, M/a = {prm.M_over_a:g} 1/m^2")
+    if stable_hist["root twist U (rad)"]:
+        plot_time_histories(t, stable_hist, folder.plots / "histories_stable_cases.png",
+                            title="[W] Fig. 5: stable cases, root input and tip twist")
     pstar = prm.M_over_a - np.pi**2 / (4 * L**2)
     return {
         "units": "SI, normalised case a = 1 m^2/s^2, L = 1 m; t in s, theta in rad, p in 1/m^2, rates in 1/s",
@@ -239,7 +245,7 @@ def run_fig6(prm: Fig6Params, folder, progress: bool) -> dict:
         Z = np.column_stack([np.zeros(len(t)), X[:, :n]])
         prof = _profiles(op, Z, y)
         write_profiles(folder, f"profiles_{name}", y, t, prof, ylabel="twist theta (rad)",
-                       title=f"adaptive tip control, {kind}, target int theta = {prm.H:g} rad m")
+                       title=f"adaptive tip control, M = {kind}, H = {prm.H:g} rad m")
         ol = spectral_abscissa(op.open_loop_matrix())
         info = {
             "M_profile": kind, "open_loop_spectral_abscissa_per_s": ol, "open_loop_stable": bool(ol < 0),

@@ -67,9 +67,18 @@ def stable_intervals(grid, values, edges: list[float]) -> list[list[float]]:
     return out
 
 
-def write_profiles(folder, name: str, y, t, profiles, *, ylabel: str, title: str, n_snapshots: int = 12):
-    """Plot span-wise snapshots (darkening with time) as ``plots/<name>.png``; return the path."""
-    return plot_profile_snapshots(y, t, profiles, folder.plots / f"{name}.png", n_snapshots=n_snapshots,
+def write_profiles(folder, name: str, y, t, profiles, *, ylabel: str, title: str, n_snapshots: int = 12,
+                   spacing: str = "quadratic"):
+    """Plot span-wise snapshots (darkening with time) as ``plots/<name>.png``; return the path.
+
+    ``spacing = "quadratic"`` takes snapshot times ``t_end (k/n)^2`` (dense in the
+    transient), ``"linear"`` evenly spaced ones."""
+    t = np.asarray(t)
+    profiles = np.asarray(profiles)
+    s = np.linspace(0.0, 1.0, n_snapshots)
+    frac = s**2 if spacing == "quadratic" else s
+    idx = np.unique(np.round(frac * (len(t) - 1)).astype(int))
+    return plot_profile_snapshots(y, t[idx], profiles[idx], folder.plots / f"{name}.png", n_snapshots=len(idx),
                                   ylabel=ylabel, xlabel="span y (m)", title=title)
 
 

@@ -268,6 +268,10 @@ class TwistOperator:
         self.root_slope = B.slopes([0.0])[0]
         self.e_tip = self.tip[1:]
         self.Mqq_lu = sla.lu_factor(self.Mqq)
+        # pre-multiplied blocks: accel() is then a few small matrix products
+        Minv = np.linalg.inv(self.Mqq)
+        self._MD, self._MK = Minv @ self.Dqq, Minv @ self.Kqq
+        self._Mm, self._Md, self._Mk, self._Me = Minv @ self.mqs, Minv @ self.dqs, Minv @ self.kqs, Minv @ self.e_tip
 
     @property
     def L(self) -> float:
@@ -275,11 +279,12 @@ class TwistOperator:
 
     def accel(self, q, v, s=0.0, sd=0.0, sdd=0.0, f=0.0):
         """``q''`` (rad/s^2) from the plant rows; columns of ``q``, ``v`` are independent states."""
-        shape = np.shape(q)[1:]
-        s, sd, sdd, f = (np.broadcast_to(np.asarray(c, dtype=float), shape) for c in (s, sd, sdd, f))
-        rhs = -(self.Dqq @ v + self.Kqq @ q) - np.multiply.outer(self.mqs, sdd) - np.multiply.outer(self.dqs, sd) \
-            - np.multiply.outer(self.kqs, s) + np.multiply.outer(self.e_tip, f)
-        return sla.lu_solve(self.Mqq_lu, rhs)
+        acc = -(self._MD @ v + self._MK @ q)
+        for vec, c, sign in ((self._Mm, sdd, -1.0), (self._Md, sd, -1.0), (self._Mk, s, -1.0), (self._Me, f, 1.0)):
+            c = np.asarray(c, dtype=float)
+            if np.any(c):  # skip the inputs that are identically zero
+                acc += sign * (np.multiply.outer(vec, c) if c.ndim else (vec[:, None] if acc.ndim == 2 else vec) * c)
+        return acc
 
     def open_loop_matrix(self) -> np.ndarray:
         """First-order matrix (1/s) of ``x = [q, q']`` with homogeneous inputs (``s = 0``, ``f = 0``)."""
@@ -360,6 +365,27 @@ def propagate_exact(J: np.ndarray, x0, t_eval) -> np.ndarray:
         out[k] = x
         x = Phi @ x
     return out
+
+
+def propagate_affine(J: np.ndarray, g, x0, t_eval) -> np.ndarray:
+    """Exact solution of ``x' = J x + g`` (constant ``g``) on a uniform ``t_eval``,
+    from the matrix exponential of the augmented matrix ``[[J, g], [0, 0]]``."""
+    n = J.shape[0]
+    Aug = np.zeros((n + 1, n + 1))
+    Aug[:n, :n], Aug[:n, n] = J, g
+    x0a = np.concatenate([np.asarray(x0, dtype=float), [1.0]])
+    return propagate_exact(Aug, x0a, t_eval)[:, :n]
+
+
+def simulate_linear(rhs, n_state: int, x0, t_eval, time_invariant: bool) -> np.ndarray:
+    """Simulate an affine loop ``x' = J x + g(t)``: exactly when ``g`` is constant and the
+    grid uniform, otherwise by Radau with the exact Jacobian ``J``."""
+    t_eval = np.asarray(t_eval, dtype=float)
+    J, g = extract_linear(rhs, n_state, t=float(t_eval[0]))
+    dt = np.diff(t_eval)
+    if time_invariant and dt.size and np.allclose(dt, dt[0], rtol=1e-9, atol=0.0):
+        return propagate_affine(J, g, x0, t_eval)
+    return integrate(rhs, x0, t_eval, jac=J)
 
 
 def spectral_abscissa(J: np.ndarray) -> float:

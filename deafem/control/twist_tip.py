@@ -27,7 +27,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .projection import project_ball, project_box
-from .twist_plant import Reference, TwistOperator, extract_linear, fd_jacobian, integrate
+from .twist_plant import Reference, TwistOperator, extract_linear, fd_jacobian, integrate, simulate_linear
 
 
 class TipTrackingLaw:
@@ -175,7 +175,7 @@ class TipLoop:
         q, v, u = X[:n], X[n:2 * n], X[2 * n]
         Mhat = X[2 * n + 1] if self.adaptive is not None else None
         f = self._flux(t, X, Mhat)
-        acc = op.accel(q, v, f=f)
+        acc = op.accel(q, v) + np.multiply.outer(self.beta, f)
         parts = [v, acc, ((f - op.a * u) / op.b)[None, :]]
         if self.adaptive is not None:
             e, ed = self.error(t, X)
@@ -206,10 +206,9 @@ class TipLoop:
         return lam[np.argsort(-lam.real)]
 
     def jacobian(self, t, x):
-        """Jacobian for the stiff integrator: exact in ``[q, q', u]`` at the current ``Mhat`` (the loop is
-        affine in the state for frozen ``Mhat``) and for the projected update away from its switching surface."""
-        if self.adaptive is None:
-            return self._J
+        """Jacobian of the adaptive loop for the stiff integrator: exact in ``[q, q', u]`` at the current
+        ``Mhat`` (the loop is affine in the state for frozen ``Mhat``) and for the projected update away
+        from its switching surface."""
         m = self.n_state - 1
         Mh = x[m]
         J = np.zeros((self.n_state, self.n_state))
@@ -228,10 +227,13 @@ class TipLoop:
         return J
 
     def simulate(self, t_eval, x0=None, Mhat0: float = 0.0) -> np.ndarray:
-        """States ``(len(t_eval), n_state)``; default start ``theta = 0``, ``u = 0``, ``Mhat = Mhat0``."""
+        """States ``(len(t_eval), n_state)``; default start ``theta = 0``, ``u = 0``, ``Mhat = Mhat0``.
+
+        The known-``M`` loop is propagated exactly for a constant reference (uniform grid),
+        otherwise Radau is used with the exact (or, adaptive, the analytic) Jacobian."""
         x0 = np.zeros(self.n_state) if x0 is None else np.asarray(x0, dtype=float)
         if self.adaptive is None:
-            self._J = self.matrix()
+            return simulate_linear(self.rhs, self.n_state, x0, t_eval, self.reference.kind == "constant")
         else:
             x0[-1] = Mhat0
             self._J0 = self.matrix(0.0)
@@ -314,10 +316,11 @@ class RootRollingLoop:
         return lam[np.argsort(-lam.real)]
 
     def simulate(self, t_eval, x0=None, Mhat0: float = 0.0) -> np.ndarray:
-        """States ``(len(t_eval), n_state)`` (Radau; exact Jacobian for the known-``M`` loop, a vectorized
-        difference Jacobian for the adaptive one, exact on its affine part)."""
+        """States ``(len(t_eval), n_state)``: the known-``M`` loop exactly for a constant reference
+        (else Radau with its exact Jacobian); the adaptive one by Radau with a vectorized difference
+        Jacobian (exact on its affine part)."""
         x0 = np.zeros(self.n_state) if x0 is None else np.asarray(x0, dtype=float)
         if self.adaptive is None:
-            return integrate(self.rhs, x0, t_eval, jac=self.matrix())
+            return simulate_linear(self.rhs, self.n_state, x0, t_eval, self.reference.kind == "constant")
         x0[-1] = Mhat0
         return integrate(self.rhs, x0, t_eval, jac=lambda t, x: fd_jacobian(self.rhs, t, x))
