@@ -172,6 +172,7 @@ class BacksteppingLoop:
         return vr / self.den + self.h @ X[:n]
 
     def rhs(self, t, X):
+        """``x'`` of the closed loop for column states ``X`` at time ``t`` (s)."""
         op, n = self.op, self.op.n
         q, v = X[:n], X[n:2 * n]
         vr, vrd, vrdd = self._ff(t, X)

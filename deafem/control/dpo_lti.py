@@ -55,6 +55,7 @@ class StateSpace:
 
     @property
     def order(self) -> int:
+        """Number of states."""
         return self.A.shape[0]
 
     def __call__(self, s):
@@ -239,6 +240,7 @@ class FilterSynthesis:
         return self.H0
 
     def outputs(self, x, rh, rhd, rhdd):
+        """``(u, u', u'', x')`` for filter state rows ``x = [z, z']`` and ``r_h`` derivatives."""
         z, zd = x
         w, c = self.omega, self.zeta
         zdd = w * w * (rh - z) - 2 * c * w * zd
@@ -251,7 +253,7 @@ class AdaptiveFhat:
 
     ``sigma' = gamma Proj(sigma, -int (theta~_t + delta theta~) phi dx)``, ``|sigma| <= bound``.
     ``basis`` holds callables of ``x`` (m); default the uniform function 1.
-    Units: ``sigma`` rad/s^2, ``gamma`` 1/(m s ...) chosen by the user, ``delta`` 1/s."""
+    Units: ``sigma`` rad/s^2, ``gamma`` 1/(m s^2), ``delta`` 1/s, ``bound`` rad/s^2."""
 
     gamma: float = 1e6
     delta: float = 1.0
@@ -318,6 +320,7 @@ class DPOExampleLoop:
         return self.syn.outputs(ctrl, rh, rhd, rhdd)
 
     def rhs(self, t, X):
+        """``x'`` of plant, both halves, synthesis (and ``sigma``) for column states ``X`` at ``t`` (s)."""
         P, n = self.prm, self.n
         (q, v, qp, vp, qh, vh), ctrl, sig = self._split(X)
         u, ud, _, _ = self.control_signals(t, X)

@@ -28,18 +28,20 @@ class ExamplePlant(StrictModel):
     L: Length = Field(0.1, gt=0)
 
     def params(self, p: float) -> ExampleParams:
+        """The example's parameters with observer gain ``p`` (1/m^2)."""
         return ExampleParams(self.a, self.b, self.M, self.L, p)
 
 
 class AdaptiveBlock(StrictModel):
-    """Projection-adaptive ``Fhat = sigma`` (uniform basis): gain ``gamma``, leakage-free
-    filter constant ``delta`` (1/s) and bound on ``|sigma|`` (rad/s^2)."""
+    """Projection-adaptive ``Fhat = sigma`` (uniform basis): gain ``gamma`` (1/(m s^2)),
+    the weight ``delta`` (1/s) of ``theta~`` in the update and the bound on ``|sigma|`` (rad/s^2)."""
 
     gamma: float = Field(1e6, gt=0)
     delta: float = Field(1.0, gt=0)
     bound: float = Field(1e3, gt=0)
 
     def make(self) -> AdaptiveFhat:
+        """The :class:`AdaptiveFhat` of these settings."""
         return AdaptiveFhat(self.gamma, self.delta, self.bound)
 
 

@@ -206,7 +206,7 @@ class Fig6Params(StrictModel):
     H: float = Field(0.05, description="target of int theta dy (rad m)")
     k: float = Field(4.0, gt=0, description="1/s^2")
     kc: float = Field(4.0, gt=0, description="1/s")
-    gamma: float = Field(1e4, gt=0, description="adaptation gain, 1/(s^3 rad^2 m^2)")
+    gamma: float = Field(1e4, gt=0, description="normalised adaptation gain of (43) with Q = I")
     B1: float = Field(20.0, gt=0, description="projection bound on |Mhat| (1/s^2)")
     projection: Literal["smooth", "box"] = "smooth"
     measurement: Literal["consistent", "pointwise"] = "consistent"

@@ -27,6 +27,7 @@ class Discretization(StrictModel):
         return make_basis(self.kind, L, self.n, self.order)
 
     def label(self) -> str:
+        """Short name used in column names and summaries, e.g. ``fe_p2_n16``."""
         return f"{self.kind}_p{self.order}_n{self.n}" if self.kind == "fe" else f"galerkin_n{self.n}"
 
 

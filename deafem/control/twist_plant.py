@@ -133,21 +133,26 @@ class GalerkinBasis(TwistBasis):
         self._D = self.slopes(self._y)
 
     def values(self, y) -> np.ndarray:
+        """Values of ``psi = 1`` and of the sines at ``y`` (m)."""
         y = np.atleast_1d(np.asarray(y, dtype=float))
         return np.hstack([np.ones((y.size, 1)), np.sin(np.outer(y, self._kappa))])
 
     def slopes(self, y) -> np.ndarray:
+        """Derivatives (1/m) of ``psi = 1`` and of the sines at ``y`` (m)."""
         y = np.atleast_1d(np.asarray(y, dtype=float))
         return np.hstack([np.zeros((y.size, 1)), self._kappa * np.cos(np.outer(y, self._kappa))])
 
     def stiffness(self) -> np.ndarray:
+        """``int psi_i' psi_j'`` (1/m) by Gauss-Legendre quadrature."""
         return (self._D * self._w[:, None]).T @ self._D
 
     def weighted_mass(self, c: Coefficient) -> np.ndarray:
+        """``int c psi_i psi_j`` (m times the units of ``c``) by quadrature."""
         cw = as_function(c)(self._y) * self._w
         return (self._V * cw[:, None]).T @ self._V
 
     def load(self, c: Coefficient) -> np.ndarray:
+        """``int c psi_i`` (m times the units of ``c``) by quadrature."""
         return self._V.T @ (as_function(c)(self._y) * self._w)
 
 
@@ -178,15 +183,18 @@ class FEBasis(TwistBasis):
         return A[np.ix_(self._perm, self._perm)]
 
     def stiffness(self) -> np.ndarray:
+        """``int psi_i' psi_j'`` (1/m) assembled by scikit-fem."""
         form = self._BilinearForm(lambda u, v, w: u.grad[0] * v.grad[0])
         return self._perm2(form.assemble(self._basis))
 
     def weighted_mass(self, c: Coefficient) -> np.ndarray:
+        """``int c psi_i psi_j`` (m times the units of ``c``) assembled by scikit-fem."""
         f = as_function(c)
         form = self._BilinearForm(lambda u, v, w: f(w.x[0]) * u * v)
         return self._perm2(form.assemble(self._basis))
 
     def load(self, c: Coefficient) -> np.ndarray:
+        """``int c psi_i`` (m times the units of ``c``) assembled by scikit-fem."""
         f = as_function(c)
         form = self._LinearForm(lambda v, w: f(w.x[0]) * v)
         return np.asarray(form.assemble(self._basis))[self._perm]
@@ -208,9 +216,11 @@ class FEBasis(TwistBasis):
         return P[:, self._perm]
 
     def values(self, y) -> np.ndarray:
+        """Nodal basis values at ``y`` (m) (the scikit-fem probe matrix, root dof first)."""
         return self._probe(y, derivative=False)
 
     def slopes(self, y) -> np.ndarray:
+        """Nodal basis derivatives (1/m) at ``y`` (m), evaluated in the element containing ``y``."""
         return self._probe(y, derivative=True)
 
 
@@ -275,6 +285,7 @@ class TwistOperator:
 
     @property
     def L(self) -> float:
+        """Span (m)."""
         return self.basis.L
 
     def accel(self, q, v, s=0.0, sd=0.0, sdd=0.0, f=0.0):
@@ -416,6 +427,7 @@ class OpenLoop:
         return np.full(X.shape[1], self.signal(t)[0])
 
     def rhs(self, t, X):
+        """``x'`` for column states ``X`` at time ``t`` (s)."""
         n = self.op.n
         q, v = X[:n], X[n:]
         if self.input == "tip":

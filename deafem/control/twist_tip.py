@@ -50,7 +50,7 @@ class RollingMomentLaw:
     ``input = "tip"``: ``L (b u' + a u) = H_l'' - Mhat (H_l + e_l) - k e_l - k_c e_l' + b theta_t(L) + a theta(L)``,
     ``command`` returns the tip flux ``f`` (rad m/s^2).
     ``input = "root"``: ``b U' + a U = (same right-hand side)``, ``command`` returns
-    ``b U' + a U`` (rad m^2/s^2 per m^2... i.e. rad times m^2/s^2)."""
+    ``b U' + a U`` (rad m^2/s^2)."""
 
     def __init__(self, input: str, M: float, L: float, k: float = 4.0, kc: float = 4.0):
         if input not in ("tip", "root"):
@@ -73,9 +73,10 @@ class AdaptiveLaw:
 
     ``P`` solves ``A_e^T P + P A_e = -Q`` with ``A_e = [[0, 1], [-k, -k_c]]``.
     ``projection = "smooth"`` uses the Pomet-Praly operator (``|Mhat| <= B1``),
-    ``"box"`` the discontinuous one. ``gamma`` has units 1/(s^3 (rad m)^2) for
-    the lift (the regressor is quadratic in the output); the needed ``gamma``
-    scales like ``1/H^2``."""
+    ``"box"`` the discontinuous one. With ``Q = I`` the weights mix ``e`` and
+    ``e'``, so ``gamma`` is a normalised gain (``Mhat'`` in 1/s^3 for ``e`` in
+    rad m and ``t`` in s); the regressor is quadratic in the output, so the
+    needed ``gamma`` scales like ``1/H^2``."""
 
     def __init__(self, gamma: float, B1: float, k: float = 4.0, kc: float = 4.0, Q=None,
                  projection: str = "smooth", eps: float = 0.1):
@@ -171,6 +172,7 @@ class TipLoop:
         return f0 / (1.0 - c1 * B1)
 
     def rhs(self, t, X):
+        """``x'`` of the closed loop for column states ``X`` at time ``t`` (s)."""
         op, n = self.op, self.op.n
         q, v, u = X[:n], X[n:2 * n], X[2 * n]
         Mhat = X[2 * n + 1] if self.adaptive is not None else None
@@ -285,6 +287,7 @@ class RootRollingLoop:
         return (C0 - op.a * s) / self.den, e, ed0
 
     def rhs(self, t, X):
+        """``x'`` of the closed loop for column states ``X`` at time ``t`` (s)."""
         op, n, law = self.op, self.op.n, self.law
         q, v, s = X[:n], X[n:2 * n], X[2 * n]
         adaptive = self.adaptive is not None
