@@ -377,14 +377,23 @@ def run_fig7_tracking(prm: Fig7TrackingParams, folder, progress: bool = True) ->
     folder.write_table("tf_map.csv", {k: [r[k] for r in tf_map] for k in tf_map[0]})
     folder.write_table("tip_map.csv", {k: [r[k] for r in tip_map] for k in tip_map[0]})
     stable_fast = [r for r in tf_map if r["p_per_m4"] > 0 and r["delta_rhp_zeros"] == 0]
-    findings = [f"{n}: {d['verdict']}; Delta(s) RHP zeros {d['delta_rhp_zeros_nyquist']}; plant-error robustness "
-                f"(factor on a_b, b_b: RHP zeros) {d['robustness_delta_rhp_zeros']}" for n, d in designs.items()]
+    sigma1 = -beam.b_b * natural_frequencies(1, beam.L, beam.a_b)[0] ** 2 / (2 * beam.a_b)
+    findings = [f"{n}: {d['verdict']}; rms error {d['rms_error_over_R0_steady']:.3g} R0 on the steady window, "
+                f"{d['rms_error_over_R0_full']:.3g} R0 over the whole run (start transient); phase lag "
+                f"{d['phase_lag_deg']:.3g} deg; rightmost closed-loop eigenvalue real part "
+                f"{d['closed_loop_max_real_eigenvalue_per_s']:.3g} 1/s vs {sigma1:.3g} 1/s for the open-loop first mode; "
+                f"Delta(s) RHP zeros {d['delta_rhp_zeros_nyquist']}; plant-error robustness "
+                f"(factor on a_b, b_b: RHP zeros) {d['robustness_delta_rhp_zeros']}"
+                if d["rms_error_over_R0_steady"] is not None else f"{n}: {d['verdict']}" for n, d in designs.items()]
     findings.append("root-slope H = LP/G_c(0) with p > 0: stable (no RHP zeros of Delta) only for "
                     + (", ".join(f"(p={r['p_per_m4']:g}, omega_f={r['omega_f_rad_per_s']:g}: |T-1|={r['abs_T_minus_1_at_omega']:.3g})"
                                  for r in stable_fast) or "none of the mapped (p, omega_f)")
                     + "; with p = 0, G_c = P and Delta = 1 for the nominal plant only")
     return {"stop_reason": "horizon reached for every stable loop", "units": UNITS_NORMALISED,
             "scenario_numbers": _scenario_numbers(prm), "target_rms_error_over_R0_steady": prm.target_rms,
+            "target_note": "the target is evaluated on the steady window (last steady_periods periods): no design "
+                           "adds damping to the first bending mode, so the start transient (unknown load, "
+                           "reference start) rings with the open-loop decay rate",
             "designs": designs, "tf_map": tf_map, "tip_map": tip_map, "findings": findings,
             "any_design_meets_target": any(d["meets_target"] for d in designs.values())}
 

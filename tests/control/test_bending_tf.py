@@ -114,3 +114,19 @@ def test_tip_force_law_tracks_within_5_percent_short_horizon():
 ])
 def test_tracking_designs_full_fig7_horizon(make, p):
     assert _tracking_rms(make(), p, 120.0) < 0.05
+
+
+def test_closed_loop_is_independent_of_the_plant_discretisation():
+    """DPO + (74) on the modal plant and on the Hermite FE plant (modal observer
+    on both): tip histories agree to 1e-3 of their peak over 20 s."""
+    from deafem.control.bending_plant import hermite_beam
+
+    R0, w, F0 = 0.1, 0.5, 0.8
+    exo = lambda t: np.array([R0 * np.sin(w * t), R0 * w * np.cos(w * t), F0, 0.0])  # noqa: E731
+    t = np.linspace(0.0, 20.0, 201)
+    ct = tip_force_planner(L, A_B, B_B, 1.0)
+    ys = []
+    for plant in (modal_beam(12, L, A_B, B_B, "tip_force"), hermite_beam(20, L, A_B, B_B, "tip_force")):
+        loop = DPOLoop(plant, ct, BendingDPO(L, A_B, B_B, 1.0, 8, "tip_force", gamma_a=1e4, delta=1.0))
+        ys.append(loop.simulate(t, exo, loop.initial_state(F0))["y"])
+    assert np.max(np.abs(ys[0] - ys[1])) < 1e-3 * np.max(np.abs(ys[0]))
