@@ -46,6 +46,7 @@ class RegionOutput:
     residual_field: np.ndarray    # (ne, nloc) d residual / d s (s = field^2), N/(V/m)^2
     tangent: np.ndarray | None    # (ne, nloc, nloc) N/m
     energy_field: float = 0.0     # d energy / d s, J/(V/m)^2
+    roundoff: np.ndarray | None = None  # (ne, nb) magnitude of the summed stress terms per node, N
     # hybrid only
     Bp: np.ndarray | None = None  # (ne, npe, nloc): d g / d u
     g: np.ndarray | None = None   # (ne, npe): int q (J - 1), m^3
@@ -129,6 +130,7 @@ class RegionKernel:
         nb, nq, nloc = sp.nb, sp.nq, self.nloc
         res = np.empty((ne, nloc))
         res_f = np.zeros((ne, nloc))
+        rnd = np.empty((ne, nb))
         Kt = np.empty((ne, nb, 3, 3, nb)) if tangent else None
         hybrid = self.formulation == "hybrid"
         npe = self.Q.shape[1] if hybrid else 0
@@ -182,6 +184,14 @@ class RegionKernel:
             Pb = P.reshape(3, 3, n, nq).transpose(2, 3, 1, 0)    # (n, q, J, i)
             GwT = self.GwT[c0:c1]                                  # (n, a, q*J)
             res[c0:c1] = np.matmul(GwT, Pb.reshape(n, nq * 3, 3)).reshape(n, nloc)
+            # size of the terms whose cancellation forms P (their round-off bounds the residual's)
+            I1 = np.einsum("ij...,ij...->...", F, F)
+            nF, nH = np.sqrt(I1), np.sqrt(np.einsum("ij...,ij...->...", H, H))
+            mag = solid.mu * J ** (-2.0 / 3.0) * (nF + I1 / 3.0 * nH) + np.abs(pv * J) * nH
+            if self.active and s:
+                mag = mag + s * np.sqrt(np.einsum("ij...,ij...->...", Pf, Pf))
+            gnorm = np.sqrt(np.einsum("eqaj,eqaj->eqa", Gw, Gw))              # (n, q, a) m^2
+            rnd[c0:c1] = np.einsum("eqa,eq->ea", gnorm, mag.reshape(n, nq))
             if Pf is not None:
                 Pfb = Pf.reshape(3, 3, n, nq).transpose(2, 3, 1, 0)
                 res_f[c0:c1] = np.matmul(GwT, Pfb.reshape(n, nq * 3, 3)).reshape(n, nloc)
@@ -203,7 +213,7 @@ class RegionKernel:
                     Kc = np.matmul(B.transpose(0, 2, 1), MB.reshape(n, npe, 3 * nb))
                     Ks += (0.5 * solid.K) * Kc.reshape(n, nb, 3, 3, nb)
                 Kt[c0:c1] = Ks + Ks.transpose(0, 4, 3, 2, 1)          # K(S) + K(S)^T
-        return RegionOutput(energy=energy, residual=res, residual_field=res_f, tangent=Kt,
+        return RegionOutput(energy=energy, residual=res, residual_field=res_f, tangent=Kt, roundoff=rnd,
                             energy_field=energy_f, Bp=Bp, g=gv)
 
     def local_index(self) -> tuple[np.ndarray, np.ndarray]:

@@ -85,7 +85,7 @@ class Evaluation:
     dr_dtraction: np.ndarray           # (n,) N
     internal_force: np.ndarray         # (ndof,) full internal force incl. constrained DOFs, N
     energy_parts: dict[str, float]     # 'mechanical', 'electric', 'external' (J)
-    force_scale: float = 0.0           # norm of the element forces assembled in absolute value, N
+    force_scale: float = 0.0           # norm of the nodal sums of stress-term magnitudes, N (round-off scale)
     condensed: list = field(default_factory=list, repr=False)
 
 
@@ -233,7 +233,7 @@ class Problem:
         sp_ = self.space
         u, _ = self.expand(x, loads.prescribed)
         f_int = np.zeros(sp_.ndof)
-        f_abs = np.zeros(sp_.ndof)
+        f_abs = np.zeros(sp_.nnodes)
         df = {c: np.zeros(sp_.ndof) for c in self.channels}
         r_p = np.zeros(self.n - self.n_u)
         values = []
@@ -246,7 +246,7 @@ class Problem:
             out = k.evaluate(u, s, pk, tangent=tangent)
             ed = sp_.edofs[k.elems]
             _scatter_add(f_int, ed, out.residual)
-            _scatter_add(f_abs, ed, np.abs(out.residual))
+            _scatter_add(f_abs, sp_.element_nodes[k.elems], out.roundoff)
             if r.channel is not None:
                 _scatter_add(df[r.channel], ed, out.residual_field)
             e_mech += out.energy

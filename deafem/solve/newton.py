@@ -12,9 +12,10 @@ steps descend no energy); ``"off"`` takes full steps always.
 
 Convergence: ``||r|| <= rtol * r_ref`` (``r_ref`` the residual norm at the
 start of the load step, i.e. the out-of-balance force of the increment) or
-``||r|| <= atol``, or the round-off floor ``||r|| <= 1e-12 F`` with ``F``
-the norm of the element forces assembled in absolute value (the sum whose
-cancellation leaves the residual), below which no solver can go; or, once
+``||r|| <= atol``, or the round-off floor ``||r|| <= 1e-13 F`` with ``F``
+the norm of the nodal sums of the magnitudes of the stress terms (``mu F``,
+``mu I1/3 H``, ``p J H``, Maxwell) whose cancellation forms the residual: the
+residual cannot be computed more accurately than that; or, once
 ``||r|| <= 1e-6 r_ref``, when two iterations make no progress (the residual
 has reached the round-off level, e.g. of a nearly incompressible solid
 under a tiny load; the result says so). The line search accepts a step that lowers the total
@@ -41,7 +42,7 @@ from ..fem.problem import Evaluation
 
 log = logging.getLogger(__name__)
 
-ROUNDOFF = 1e-12  # residual floor relative to the absolute element-force norm
+ROUNDOFF = 1e-13  # residual floor relative to the stress-term magnitude scale
 STAGNATION = 1e-6  # below this fraction of the reference, two iterations without progress = round-off
 
 

@@ -40,6 +40,7 @@ log = logging.getLogger(__name__)
 #: kind name -> module implementing it
 KINDS: dict[str, str] = {
     "homogeneous": "deafem.study.homogeneous",
+    "curvature_vs_field": "deafem.study.curvature_vs_field",
     "control": "deafem.study.control",
 }
 

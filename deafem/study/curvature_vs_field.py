@@ -1,0 +1,179 @@
+"""Study kind ``curvature_vs_field``: a layered DEA plate with stiffener
+strips, clamped on one edge, under a nominal field ramped by continuation
+(physics.md 7.1, seed paper 1 Figs. 6/8, paper 2 Figs. 3/9/10).
+
+At every converged state: curvature by the seed's partial-circle method
+(centre of the free edge, laminate mid-thickness), least-squares circle fits
+of the deformed centreline (whole and middle half), tip displacement, the
+mechanical (elastic) and electric energies of the whole plate (a half model
+is doubled), and the number of negative eigenvalues of the tangent (loss of
+stability: wrinkling or pull-in). Outputs: data.csv, summary.json, curvature
+and energy plots with the seed's analytical model, VTU series with
+displacement and in-plane Green-Lagrange strains, the deformed top surface
+(STL or PLY through trimesh) at the final state.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+
+from ..analytic import BilayerParams, curvature_eq2, curvature_eq11, plot_fe_vs_analytic
+from ..config.base import StrictModel
+from ..config.fe import FieldRamp, OutputConfig, SolverConfig
+from ..fem.problem import Loads
+from ..measure.curvature import plate_centreline_measures
+from ..measure.strain import in_plane_strain_data
+from ..results.run_folder import RunFolder
+from ..results.surface import deformed_surface, export_surface
+from ..results.vtu import VtuSeries
+from ..solve.continuation import Continuation, LoadPath
+from .fe_common import (StepProgress, continuation_options, equal_field_checkpoints, make_linear_solver,
+                        newton_statistics, region_ids, storage_is_upper, vertex_point_data)
+from .plate import PlateMaterials, PlateSource, build_plate, check_solver, plate_problem
+
+log = logging.getLogger(__name__)
+
+
+class PlateOutput(OutputConfig):
+    """Outputs of a plate study: VTU series, plots, and the deformed top
+    surface at the final state (``surface = "stl" | "ply" | "none"``)."""
+
+    surface: Literal["stl", "ply", "none"] = "stl"
+
+
+class Config(StrictModel):
+    """A ``curvature_vs_field`` study."""
+
+    kind: Literal["curvature_vs_field"]
+    name: str | None = None
+    description: str = ""
+    plate: PlateSource = Field(default_factory=PlateSource)
+    materials: PlateMaterials = Field(default_factory=PlateMaterials)
+    field: FieldRamp
+    solver: SolverConfig = Field(default_factory=SolverConfig)
+    output: PlateOutput = Field(default_factory=PlateOutput)
+
+
+COLUMNS = ["step", "field_V_per_m", "curvature_per_m", "curvature_fit_per_m", "curvature_fit_middle_per_m",
+           "angle_rad", "arc_length_mismatch", "tip_uz_m", "tip_ux_m", "free_edge_mean_uz_m",
+           "elastic_energy_J", "electric_energy_J", "total_energy_J",
+           "newton_iterations", "negative_eigenvalues", "method"]
+
+
+def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
+    """Run the study into ``folder``; return the summary (SI units)."""
+    check_solver(cfg.solver)
+    plate = build_plate(cfg.plate)
+    space, regions, problem = plate_problem(plate, cfg.materials, cfg.solver,
+                                            symmetric=storage_is_upper(cfg.solver))
+    solver = make_linear_solver(cfg.solver, problem)
+    mult = 2.0 if plate.half else 1.0
+    E_t = cfg.field.to
+    path = LoadPath(Loads(s={"field": 0.0}), Loads(s={"field": E_t**2}))
+    describe = lambda lam: f"field {path.field(lam, 'field') / 1e6:.5g} MV/m"
+    cont = Continuation(problem, path, solver, continuation_options(cfg.solver, equal_field_checkpoints(cfg.field.steps)),
+                        describe=describe)
+    table = folder.table("data.csv", COLUMNS)
+    vtu = None
+    if cfg.output.vtu:
+        ids, names = region_ids(space, regions)
+        vtu = VtuSeries(folder.fields, space.mesh, cell_data={"region_id": ids})
+        folder.write_json("fields/regions.json", names)
+    far = plate.boundary_vertices("far_edge")
+    bar = StepProgress(progress, cfg.name or "curvature_vs_field")
+    rows, last, first_unstable = [], None, None
+    for state in cont.run():
+        u, _ = problem.expand(state.x, state.loads.prescribed)
+        uv = space.vertex_displacement(u)
+        m = plate_centreline_measures(plate, uv)
+        E = path.field(state.lam, "field")
+        ev = state.evaluation
+        e_mech = mult * ev.energy_parts["mechanical"]
+        e_el = mult * ev.energy_parts["electric"]
+        row = {"step": state.step, "field_V_per_m": E, "curvature_per_m": m.curvature,
+               "curvature_fit_per_m": m.fit_curvature, "curvature_fit_middle_per_m": m.fit_curvature_middle,
+               "angle_rad": m.angle, "arc_length_mismatch": m.arc_length_mismatch,
+               "tip_uz_m": m.tip_u_z, "tip_ux_m": m.tip_u_x, "free_edge_mean_uz_m": float(uv[far, 2].mean()),
+               "elastic_energy_J": e_mech, "electric_energy_J": e_el, "total_energy_J": e_mech + e_el,
+               "newton_iterations": state.iterations,
+               "negative_eigenvalues": -1 if state.n_negative is None else state.n_negative,
+               "method": state.method}
+        table.append(row)
+        rows.append(row)
+        if first_unstable is None and state.n_negative:
+            first_unstable = {"field_V_per_m": E, "negative_eigenvalues": state.n_negative, "step": state.step}
+        if vtu is not None and state.step % cfg.output.vtu_every == 0:
+            vtu.write(E, vertex_point_data(space, u), in_plane_strain_data(space, u))
+        bar.update(state.lam, f"{describe(state.lam)}, curvature {m.curvature:.4g} 1/m")
+        last = (state, u, uv)
+    bar.close()
+    summary = {
+        "stop_reason": cont.stop_reason,
+        "units": {"field": "V/m", "curvature": "1/m", "displacement": "m", "energy": "J (whole plate)"},
+        "final": None if not rows else {k: rows[-1][k] for k in ("field_V_per_m", "curvature_per_m",
+                                                                  "curvature_fit_per_m", "tip_uz_m",
+                                                                  "elastic_energy_J", "electric_energy_J")},
+        "first_instability": first_unstable,
+        "limit_points": [{"field_V_per_m": path.field(lp.lam, "field")} for lp in cont.limit_points],
+        "plate": {"half_model": plate.half, "strips": plate.strips, "cells": cfg.plate.geometry.cells
+                  if cfg.plate.mesh_file is None else None, "centreline_exact": plate.centreline_location()[2]},
+        "dofs": problem.n_sys, "elements": space.nel, "element": space.element,
+        "formulation": cfg.solver.formulation, "linear_solver": solver.name,
+        "steps": len(rows) - 1, "failed_attempts": cont.failed_attempts,
+        "timing": newton_statistics(cont.records),
+    }
+    if last is not None and cfg.output.surface != "none":
+        top = plate.boundaries.get("top")
+        if top is not None and len(top):
+            surf = deformed_surface(plate.mesh, top, last[2], mirror_y=plate.centre_y if plate.half else None)
+            export_surface(surf, folder.path / f"deformed_top.{cfg.output.surface}")
+            summary["surface_file"] = f"deformed_top.{cfg.output.surface} (m, full plate)"
+    if cfg.output.plots and len(rows) > 1:
+        _plots(folder, rows, cfg, plate)
+    return summary
+
+
+def _plots(folder, rows, cfg: Config, plate) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    E = np.array([r["field_V_per_m"] for r in rows])
+    fe = {"FE partial circle": (E, [r["curvature_per_m"] for r in rows]),
+          "FE circle fit": (E, [r["curvature_fit_per_m"] for r in rows])}
+    analytic = {}
+    if cfg.plate.mesh_file is None:
+        g = cfg.plate.geometry
+        lay = g.stiffeners
+        if lay.kind == "strips":
+            p = BilayerParams(cells=g.cells, E1=cfg.materials.tape.E, a1=lay.thickness, w1=lay.width,
+                              w2=g.width, tape=g.tape_thickness, eps_r=cfg.materials.elastomer.eps_r)
+            Ea = np.linspace(0, E.max(), 100)
+            analytic["seed eq. (11), f = 0.55"] = (Ea, curvature_eq11(Ea, p))
+            analytic[f"seed eq. (2), {lay.count} strip(s)"] = (Ea, curvature_eq2(Ea, p, strips=lay.count))
+    plot_fe_vs_analytic(folder.plots / "curvature_vs_field.png", fe, analytic,
+                        title=f"{cfg.name or 'plate'}: curvature vs nominal field")
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    ax.plot(E / 1e6, [r["elastic_energy_J"] * 1e6 for r in rows], "o-", ms=3, label="elastic (mechanical)")
+    ax.plot(E / 1e6, [-r["electric_energy_J"] * 1e6 for r in rows], "s-", ms=3, label="- electric term")
+    ax.set_xlabel("nominal field E0 (kV/mm)")
+    ax.set_ylabel("energy of the plate (uJ)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(folder.plots / "energy_vs_field.png", dpi=130)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    ax.plot(E / 1e6, [r["tip_uz_m"] * 1e3 for r in rows], "o-", ms=3, color="k")
+    ax.set_xlabel("nominal field E0 (kV/mm)")
+    ax.set_ylabel("tip deflection u_z (mm)")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(folder.plots / "tip_deflection_vs_field.png", dpi=130)
+    plt.close(fig)

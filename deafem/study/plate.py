@@ -1,0 +1,86 @@
+"""Layered DEA plates as FE problems: the pieces the plate study kinds share
+(mesh from a geometry or a file, materials per region, clamp and symmetry
+constraints, the field channel)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from ..config.base import StrictModel
+from ..config.fe import ElastomerConfig, SolverConfig, TapeConfig
+from ..errors import ConfigError, MeshError
+from ..fem.problem import Problem, Region
+from ..fem.space import HexSpace
+from ..mesh import PlateGeometry, PlateMesh, build_layered_plate, read_plate_mesh
+
+
+class PlateMaterials(StrictModel):
+    """Materials of a plate: the elastomer (all VHB regions) and the tape."""
+
+    elastomer: ElastomerConfig = ElastomerConfig()
+    tape: TapeConfig = TapeConfig()
+
+
+class PlateSource(StrictModel):
+    """Either a geometry to mesh (``[geometry]``) or a tagged mesh file
+    (``mesh_file``, .vtu or .msh, regions named active/cover/border/stiffener_k)."""
+
+    geometry: PlateGeometry = Field(default_factory=PlateGeometry)
+    mesh_file: str | None = None
+    mesh_scale: float = Field(1.0, gt=0, description="factor from file units to m")
+
+    @model_validator(mode="after")
+    def _check_file(self):
+        if self.mesh_file is not None and not Path(self.mesh_file).is_file():
+            raise ValueError(f"mesh_file {self.mesh_file!r} does not exist")
+        return self
+
+
+def build_plate(source: PlateSource) -> PlateMesh:
+    """The tagged plate mesh of a study."""
+    if source.mesh_file is not None:
+        return read_plate_mesh(source.mesh_file, scale=source.mesh_scale)
+    return build_layered_plate(source.geometry)
+
+
+def plate_problem(plate: PlateMesh, materials: PlateMaterials, solver: SolverConfig, *, symmetric: bool,
+                  channel: str = "field") -> tuple[HexSpace, list[Region], Problem]:
+    """Space, regions and the problem of a plate clamped on its ``clamp``
+    boundary (all components), with ``u_y = 0`` on the ``symmetry`` plane of a
+    half model. The ``active`` region carries the field channel; the tape
+    regions use the displacement formulation (their strains stay small and
+    they are compressible), the elastomer the configured one."""
+    space = HexSpace(plate.mesh, solver.element)
+    el = materials.elastomer.material("VHB")
+    tp = materials.tape.material("tape")
+    regions: list[Region] = []
+    for name in ("active", "cover", "border"):
+        idx = plate.regions.get(name)
+        if idx is not None and len(idx):
+            regions.append(Region(name, idx, el, solver.formulation, channel=channel if name == "active" else None,
+                                  direction=tuple(plate.field_direction)))
+    strips = sorted(k for k in plate.regions if k.startswith("stiffener_"))
+    for name in strips:
+        if len(plate.regions[name]):
+            regions.append(Region(name, plate.regions[name], tp, "displacement"))
+    if not any(r.name == "active" for r in regions):
+        raise MeshError("the plate has no 'active' region: nothing carries the field")
+    if "clamp" not in plate.boundaries or not len(plate.boundaries["clamp"]):
+        raise MeshError("the plate has no 'clamp' boundary")
+    fixed = [space.dofs_of(space.facet_nodes(plate.boundaries["clamp"]))]
+    if plate.half:
+        if "symmetry" not in plate.boundaries:
+            raise MeshError("a half model needs a 'symmetry' boundary")
+        fixed.append(space.dofs_of(space.facet_nodes(plate.boundaries["symmetry"]), [1]))
+    problem = Problem(space, regions, np.unique(np.concatenate(fixed)), symmetric=symmetric)
+    return space, regions, problem
+
+
+def check_solver(solver: SolverConfig) -> None:
+    """Plate-specific solver checks."""
+    if solver.element == "hex8":
+        raise ConfigError("solver.element: hex8 locks in bending of the thin tape (physics.md 9); "
+                          "use hex20 or hex27 for plates")
