@@ -351,6 +351,11 @@ def run_fig7_tracking(prm: Fig7TrackingParams, folder, progress: bool = True) ->
                   "robustness_delta_rhp_zeros": {f"{f:g}": count_rhp_zeros(ct, beam.L, beam.a_b, beam.b_b, p,
                                                                           plant=(beam.L, f * beam.a_b, f * beam.b_b))["Z"]
                                                  for f in prm.robustness_factors}})
+        if p == 0.0:
+            s["delta_note"] = ("p = 0: G_c = P for the nominal plant, so Delta(s) = 1 has no zeros; the closed-loop "
+                               "eigenvalues are those of the plant, the homogeneous half (the same), the controller and "
+                               "the observer error (pole-zero cancellations), hence no match in delta_zero_check; see "
+                               "robustness_delta_rhp_zeros for a perturbed plant")
         s["verdict"] = _verdict(s, prm.target_rms)
         s["meets_target"] = s["verdict"] == "tracks"
         designs[name], results[name] = s, res
