@@ -1,0 +1,263 @@
+"""Sweep outputs: ``sweep.csv``, the ``sweep.json`` manifest and the summary plots.
+
+All three are rewritten whole and atomically (a temporary file renamed over
+the old one) every time they are refreshed, so a killed sweep leaves readable
+files describing the points finished so far.
+
+Headline results are the numeric scalars of each point's ``summary.json`` at
+the top level and in nested tables down to :data:`HEADLINE_DEPTH` levels
+(``limit_point.field_V_per_m``, ``timing.assembly_s``,
+``syntheses.filter.closed_loop_spectral_abscissa_per_s``); booleans count
+as numbers (0/1 in plots). Lists and strings are left out (the run folder
+has them). Column names are the summary keys, which carry their units.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..results.run_folder import write_json
+from .plan import SweepPlan
+from .status import FAILED, INCOMPLETE, OK, PENDING
+
+#: nesting levels of summary.json flattened into headline columns (1 = top level only)
+HEADLINE_DEPTH = 3
+
+#: headline columns left out of the summary plots (solver timings and metadata stay in sweep.csv)
+PLOT_EXCLUDED_PREFIXES = ("timing.", "meta.")
+
+#: columns every row has before the parameters and after them
+ID_COLUMNS = ["point", "hash"]
+STATUS_COLUMNS = ["status", "reason"]
+
+
+def headline(summary: dict | None, depth: int = HEADLINE_DEPTH) -> dict[str, Any]:
+    """Flatten the numeric scalars of ``summary`` into ``{"a.b.c": value}``."""
+    out: dict[str, Any] = {}
+
+    def walk(d: dict, prefix: str, level: int) -> None:
+        for k, v in d.items():
+            name = f"{prefix}{k}"
+            if isinstance(v, (bool, int, float)) and not (isinstance(v, float) and not math.isfinite(v)):
+                out[name] = v
+            elif isinstance(v, dict) and level < depth:
+                walk(v, name + ".", level + 1)
+
+    if summary:
+        walk(summary, "", 1)
+    return out
+
+
+class PointState:
+    """What the parent knows about one point: status, reason, headline results."""
+
+    __slots__ = ("status", "reason", "results", "outcome", "wall_time_s", "worker")
+
+    def __init__(self, status: str = PENDING, reason: str = "", results: dict | None = None,
+                 outcome: str = "", wall_time_s: float | None = None, worker: str = ""):
+        self.status, self.reason, self.results = status, reason, results or {}
+        self.outcome, self.wall_time_s, self.worker = outcome, wall_time_s, worker
+
+
+def counts(states: dict[str, PointState]) -> dict[str, int]:
+    """Number of points per status."""
+    c = {s: 0 for s in (OK, INCOMPLETE, FAILED, PENDING)}
+    for st in states.values():
+        c[st.status] += 1
+    return c
+
+
+def result_columns(plan: SweepPlan, states: dict[str, PointState]) -> list[str]:
+    """Union of the headline columns of all points, in order of first appearance."""
+    cols: dict[str, None] = {}
+    for p in plan.points:
+        for k in states[p.hash].results:
+            cols.setdefault(k, None)
+    return list(cols)
+
+
+def _cell(v: Any) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return repr(v) if math.isfinite(v) else ""
+    if isinstance(v, (dict, list)):
+        import json
+
+        return json.dumps(v, separators=(",", ":"))
+    return str(v)
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    with tmp.open("w", newline="") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def write_table(path: Path, plan: SweepPlan, states: dict[str, PointState]) -> list[str]:
+    """Write sweep.csv (one row per point in grid order); return its columns."""
+    params = [plan.columns[k] for k in plan.grid]
+    results = result_columns(plan, states)
+    columns = ID_COLUMNS + params + STATUS_COLUMNS + results
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(columns)
+    for p in plan.points:
+        st = states[p.hash]
+        row = [p.index, p.hash] + [p.params_si[k] for k in plan.grid] + [st.status, st.reason]
+        row += [st.results.get(c) for c in results]
+        w.writerow([_cell(v) for v in row])
+    _atomic_write_text(path, buf.getvalue())
+    return columns
+
+
+def write_manifest(path: Path, plan: SweepPlan, states: dict[str, PointState], info: dict) -> None:
+    """Write sweep.json: the grid, every point's parameters, hash, folder and status."""
+    points = []
+    for p in plan.points:
+        st = states[p.hash]
+        points.append({
+            "index": p.index, "hash": p.hash, "params": p.params, "params_si": p.params_si,
+            "folder": f"points/{p.hash}", "config_sha256": p.config_sha256,
+            "status": st.status, "reason": st.reason, "outcome": st.outcome,
+            "wall_time_s": st.wall_time_s, "worker": st.worker or None,
+        })
+    write_json(path, {
+        "sweep": plan.name, "kind": plan.kind, "source": plan.source,
+        "grid": plan.grid, "zip": plan.zipped, "shape": list(plan.shape),
+        "columns": {k: plan.columns[k] for k in plan.grid},
+        "counts": counts(states),
+        "updated_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        **info,
+        "base_study": plan.base,
+        "points": points,
+    })
+
+
+# -- plots --------------------------------------------------------------------------------
+def _numeric(v: Any) -> float:
+    if isinstance(v, bool):
+        return float(v)
+    if isinstance(v, (int, float)):
+        return float(v)
+    return math.nan
+
+
+def plotted_columns(plan: SweepPlan, states: dict[str, PointState]) -> list[str]:
+    """Headline columns worth a panel: some finite value, and not the same everywhere."""
+    out = []
+    for c in result_columns(plan, states):
+        if c.startswith(PLOT_EXCLUDED_PREFIXES):
+            continue
+        vals = np.array([_numeric(states[p.hash].results.get(c)) for p in plan.points])
+        fin = vals[np.isfinite(vals)]
+        if fin.size == 0 or (fin.size > 1 and np.all(fin == fin[0])):
+            continue
+        out.append(c)
+    return out
+
+
+def _axis_values(values: list[Any]) -> tuple[np.ndarray, list[str] | None]:
+    """Numeric positions of grid values and tick labels when they are not numbers."""
+    if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+        return np.array(values, dtype=float), None
+    return np.arange(len(values), dtype=float), [str(v) for v in values]
+
+
+def _sorted_if_numeric(values: list[Any]) -> list[Any]:
+    if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+        return sorted(values)
+    return values
+
+
+def plot_summary(folder: Path, plan: SweepPlan, states: dict[str, PointState]) -> Path | None:
+    """Write plots/summary.png: one panel per headline result, a line plot over
+    a 1-D (or zipped) grid, a heatmap over a 2-D grid. Returns the path, or
+    None for grids of three or more dimensions or when nothing is finished."""
+    keys = list(plan.grid)
+    if not plan.zipped and len(keys) > 2:
+        return None
+    cols = plotted_columns(plan, states)
+    if not cols:
+        return None
+    from matplotlib.figure import Figure
+
+    n = len(cols)
+    ncol = min(4, n)
+    nrow = math.ceil(n / ncol)
+    two_d = not plan.zipped and len(keys) == 2
+    fig = Figure(figsize=(3.6 * ncol, 2.9 * nrow), layout="constrained")
+    axes = fig.subplots(nrow, ncol, squeeze=False)
+    pts = plan.points
+    if two_d:
+        k1, k2 = keys
+        v1 = _sorted_if_numeric(list(dict.fromkeys(p.params_si[k1] for p in pts)))
+        v2 = _sorted_if_numeric(list(dict.fromkeys(p.params_si[k2] for p in pts)))
+        index = {(p.params_si[k1], p.params_si[k2]): p for p in pts}
+    else:
+        k1 = keys[0]
+        x, labels = _axis_values([p.params_si[k1] for p in pts])
+        order = np.argsort(x, kind="stable")
+        xlabel = plan.columns[k1] + (f" (zipped with {', '.join(plan.columns[k] for k in keys[1:])})"
+                                     if len(keys) > 1 else "")
+    for ax, c in zip(axes.flat, cols):
+        if two_d:
+            Z = np.full((len(v1), len(v2)), np.nan)
+            for i, a in enumerate(v1):
+                for j, b in enumerate(v2):
+                    p = index.get((a, b))
+                    if p is not None:
+                        Z[i, j] = _numeric(states[p.hash].results.get(c))
+            im = ax.imshow(Z, origin="lower", aspect="auto", cmap="viridis")
+            fig.colorbar(im, ax=ax, shrink=0.85)
+            ax.set_xticks(range(len(v2)), [f"{v:.4g}" if isinstance(v, float) else str(v) for v in v2],
+                          fontsize=7, rotation=45 if len(v2) > 6 else 0)
+            ax.set_yticks(range(len(v1)), [f"{v:.4g}" if isinstance(v, float) else str(v) for v in v1], fontsize=7)
+            ax.set_xlabel(plan.columns[k2], fontsize=8)
+            ax.set_ylabel(plan.columns[k1], fontsize=8)
+            if Z.size <= 64:
+                lo, hi = im.get_clim()
+                for i in range(Z.shape[0]):
+                    for j in range(Z.shape[1]):
+                        if np.isfinite(Z[i, j]):
+                            dark = hi == lo or (Z[i, j] - lo) / (hi - lo) < 0.6
+                            ax.text(j, i, f"{Z[i, j]:.3g}", ha="center", va="center", fontsize=6,
+                                    color="w" if dark else "k")
+        else:
+            y = np.array([_numeric(states[p.hash].results.get(c)) for p in pts])
+            st = np.array([states[p.hash].status for p in pts])
+            ax.plot(x[order], y[order], "-", color="0.5", lw=1)
+            ok = st[order] == OK
+            ax.plot(x[order][ok], y[order][ok], "o", color="k", ms=4, label="ok")
+            inc = st[order] == INCOMPLETE
+            if inc.any():
+                ax.plot(x[order][inc], y[order][inc], "o", mfc="none", color="C3", ms=5, label="incomplete")
+                ax.legend(fontsize=6)
+            if labels is not None:
+                ax.set_xticks(x, labels, fontsize=7)
+            ax.set_xlabel(xlabel, fontsize=8)
+            ax.grid(alpha=0.3)
+        ax.set_title(c, fontsize=8)
+        ax.tick_params(labelsize=7)
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    c = counts(states)
+    fig.suptitle(f"sweep {plan.name}: {c[OK]} ok, {c[INCOMPLETE]} incomplete, {c[FAILED]} failed, "
+                 f"{c[PENDING]} pending", fontsize=10)
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "summary.png"
+    tmp = folder / "summary.png.tmp"
+    fig.savefig(tmp, dpi=100, format="png")
+    os.replace(tmp, path)
+    return path
