@@ -26,6 +26,46 @@ def _cmd_bench(args) -> int:
     return bench_main(args)
 
 
+def _cmd_sweep(args) -> int:
+    from .sweep import run_sweep
+    from .sweep.values import parse_grid_option
+
+    grid: dict = {}
+    for option in args.grid or []:
+        key, values = parse_grid_option(option)
+        grid[key] = values
+    res = run_sweep(args.study, grid, zipped=True if args.zip else None, out=args.out, workers=args.workers,
+                    scheduler=args.scheduler, retry_failed=args.retry_failed, progress=not args.quiet,
+                    plots=not args.no_plots)
+    c = res.counts
+    print(f"sweep complete: {res.out} ({sum(c.values())} points: "
+          f"{c['ok']} ok, {c['incomplete']} incomplete, {c['failed']} failed; {res.computed} computed, "
+          f"{res.reused} reused; {res.wall_time_s:.1f} s)")
+    if c["failed"]:
+        print(f"failed points are listed in {res.out / 'failed'}; rerun them with --retry-failed", file=sys.stderr)
+    return 1 if c["failed"] else 0
+
+
+def _add_sweep_parser(sub) -> None:
+    s = sub.add_parser("sweep", help="run a study over a grid of parameters (resumable, parallel)",
+                       description="Run STUDY at every point of a parameter grid. KEY is a dotted key of the study "
+                                   "(loading.field.to, params.p); VALUES a comma list (1,2,3), an integer range "
+                                   "(1..5) or numbers with one trailing unit (18,20,22.4 kV/mm). A [sweep] table "
+                                   "in the TOML gives the same (grid = {...}, zip = false). Exit status: 0 all "
+                                   "points ok or incomplete, 1 some failed, 2 invalid sweep (nothing run).")
+    s.add_argument("study", help="path of the study TOML (may hold a [sweep] table)")
+    s.add_argument("--grid", action="append", metavar="KEY=VALUES", help="a swept key and its values (repeatable)")
+    s.add_argument("--zip", action="store_true", help="pair the value lists instead of taking all combinations")
+    s.add_argument("--out", help="sweep folder (default: runs/<study name>-sweep); an existing one is resumed")
+    s.add_argument("--workers", type=int, help="worker processes of the local Dask cluster (default: CPU count)")
+    s.add_argument("--scheduler", metavar="ADDRESS", help="use this Dask scheduler (tcp://host:8786) instead of "
+                                                           "a local cluster; its workers must see --out")
+    s.add_argument("--retry-failed", action="store_true", help="recompute the points recorded as failed")
+    s.add_argument("--no-plots", action="store_true", help="do not write plots/summary.png")
+    s.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(func=_cmd_sweep)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``deafem`` command."""
     p = argparse.ArgumentParser(prog="deafem", description="Finite elements for dielectric elastomer actuators")
@@ -38,6 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--overwrite", action="store_true", help="replace an existing run folder")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     r.set_defaults(func=_cmd_run)
+    _add_sweep_parser(sub)
 
     b = sub.add_parser("bench", help="benchmark the FE core on the reference stiffened plate")
     b.add_argument("--vs", choices=["felupe"], help="also run the identical problem in FElupe")
