@@ -26,6 +26,8 @@ energies J.
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,7 +36,35 @@ from ..materials import Material
 from ..materials.kinematics import det_and_inv_transpose, outer, outer_crossed
 from .space import HexSpace
 
-CHUNK = 96  # elements per chunk: keeps the (chunk, nq, 81) tangent in cache
+CHUNK = 48  # elements per chunk: keeps the (chunk, nq, 81) tangent in cache
+
+#: threads evaluating element chunks concurrently (numpy releases the GIL in the
+#: heavy operations); BLAS itself runs single-threaded meanwhile
+THREADS = min(2, os.cpu_count() or 1)
+_POOL: ThreadPoolExecutor | None = None
+
+
+def _pool() -> ThreadPoolExecutor | None:
+    global _POOL
+    if THREADS <= 1:
+        return None
+    if _POOL is None:
+        _POOL = ThreadPoolExecutor(max_workers=THREADS, thread_name_prefix="deafem-kernel")
+    return _POOL
+
+
+_CONTROLLER = None
+
+
+def _single_threaded_blas():
+    """Context limiting BLAS to one thread (small batched products lose to
+    thread start-up; the chunks are parallel instead)."""
+    global _CONTROLLER
+    if _CONTROLLER is None:
+        from threadpoolctl import ThreadpoolController
+
+        _CONTROLLER = ThreadpoolController()
+    return _CONTROLLER.limit(limits=1, user_api="blas")
 
 
 @dataclass
@@ -109,6 +139,7 @@ class RegionKernel:
         self.G, self.Gw, self.GT, self.GwT, self.GwTL = (np.ascontiguousarray(a[e]) for a in
                                                          (space.G, space.Gw, space.GT, space.GwT, space.GwTL))
         self.w = np.ascontiguousarray(space.w[e])
+        self.gnorm = np.sqrt(np.einsum("eqaj,eqaj->eqa", self.Gw, self.Gw))   # |w grad N_a| (m^2)
 
     # ------------------------------------------------------------------
     def evaluate(self, u: np.ndarray, s: float = 0.0, p: np.ndarray | None = None, *,
@@ -127,94 +158,108 @@ class RegionKernel:
         pattern is built for it (see :meth:`local_index`)."""
         sp = self.space
         ne = len(self.elems)
-        nb, nq, nloc = sp.nb, sp.nq, self.nloc
-        res = np.empty((ne, nloc))
-        res_f = np.zeros((ne, nloc))
-        rnd = np.empty((ne, nb))
-        Kt = np.empty((ne, nb, 3, 3, nb)) if tangent else None
+        nb, nloc = sp.nb, self.nloc
         hybrid = self.formulation == "hybrid"
         npe = self.Q.shape[1] if hybrid else 0
-        Bp = np.empty((ne, npe, nloc)) if hybrid else None
-        gv = np.empty((ne, npe)) if hybrid else None
-        energy = 0.0
-        energy_f = 0.0
-        solid = self.material.solid
-        diel = self.material.dielectric
+        out = {
+            "res": np.empty((ne, nloc)), "res_f": np.zeros((ne, nloc)), "rnd": np.empty((ne, nb)),
+            "Kt": np.empty((ne, nb, 3, 3, nb)) if tangent else None,
+            "Bp": np.empty((ne, npe, nloc)) if hybrid else None, "gv": np.empty((ne, npe)) if hybrid else None,
+        }
         ue_all = u[sp.edofs[self.elems]].reshape(ne, nb, 3)
-        for c0 in range(0, ne, CHUNK):
-            c1 = min(c0 + CHUNK, ne)
-            n = c1 - c0
-            G = self.G[c0:c1]                  # (n, q, a, J)
-            Gw = self.Gw[c0:c1]
-            w = self.w[c0:c1]                  # (n, q)
-            Fb = np.matmul(ue_all[c0:c1].transpose(0, 2, 1)[:, None], G)  # (n, q, i, J)
-            Fb[..., 0, 0] += 1.0
-            Fb[..., 1, 1] += 1.0
-            Fb[..., 2, 2] += 1.0
-            F = Fb.transpose(2, 3, 0, 1).reshape(3, 3, n * nq)
-            J, H = det_and_inv_transpose(F)
-            if np.any(J <= 0.0):
-                raise FloatingPointError("non-positive Jacobian det F at a quadrature point")
-            wf = w.reshape(-1)
-            energy += float(wf @ solid.iso_energy(F))
-            # volumetric part: pressure-like scalar pv and its tangent coefficients
-            if self.formulation == "displacement":
-                pv = solid.dU(J)
-                energy += float(wf @ solid.U(J))
-                a_hh = solid.d2U(J) * J * J + pv * J
-            else:
-                Q = self.Q
-                pe = p[c0:c1]
-                g = np.einsum("eq,qa->ea", (J - 1.0).reshape(n, nq) * w, Q)
-                gv[c0:c1] = g
-                if self.local:   # reduced functional: pressure eliminated exactly
-                    energy += 0.5 * solid.K * float(np.sum(g * np.einsum("eab,eb->ea", self.Minv[c0:c1], g)))
-                else:            # saddle functional
-                    energy += float(np.sum(g * pe))
-                    if math.isfinite(solid.K):
-                        Mp = np.einsum("eab,eb->ea", self.M[c0:c1], pe)
-                        energy -= 0.5 * float(np.sum(Mp * pe)) / solid.K
-                pv = (pe @ Q.T).reshape(-1)
-                a_hh = pv * J
-            a_hx = pv * J
-            P, A, Pf, ef = _stress_tangent(F, J, H, solid.mu, pv, a_hh, a_hx,
-                                           diel.eps if self.active else 0.0, self.direction, s, tangent)
-            energy_f += float(wf @ ef) if ef is not None else 0.0
-            # residual: r[e, a, i] = sum_q,J Gw[e,q,a,J] P[e,q,i,J]
-            Pb = P.reshape(3, 3, n, nq).transpose(2, 3, 1, 0)    # (n, q, J, i)
-            GwT = self.GwT[c0:c1]                                  # (n, a, q*J)
-            res[c0:c1] = np.matmul(GwT, Pb.reshape(n, nq * 3, 3)).reshape(n, nloc)
-            # size of the terms whose cancellation forms P (their round-off bounds the residual's)
-            I1 = np.einsum("ij...,ij...->...", F, F)
-            nF, nH = np.sqrt(I1), np.sqrt(np.einsum("ij...,ij...->...", H, H))
-            mag = solid.mu * J ** (-2.0 / 3.0) * (nF + I1 / 3.0 * nH) + np.abs(pv * J) * nH
-            if self.active and s:
-                mag = mag + s * np.sqrt(np.einsum("ij...,ij...->...", Pf, Pf))
-            gnorm = np.sqrt(np.einsum("eqaj,eqaj->eqa", Gw, Gw))              # (n, q, a) m^2
-            rnd[c0:c1] = np.einsum("eqa,eq->ea", gnorm, mag.reshape(n, nq))
-            if Pf is not None:
-                Pfb = Pf.reshape(3, 3, n, nq).transpose(2, 3, 1, 0)
-                res_f[c0:c1] = np.matmul(GwT, Pfb.reshape(n, nq * 3, 3)).reshape(n, nloc)
-            if hybrid:
-                # D[e,q,a,i] = sum_J Gw[e,q,a,J] (J H)[e,q,i,J];  B = sum_q Q[q,:] D
-                JH = (J * H).reshape(3, 3, n, nq).transpose(2, 3, 1, 0)   # (n, q, J, i)
-                D = np.matmul(Gw, JH).reshape(n, nq, nloc)                # (n, q, a*3+i)
-                B = np.einsum("qa,eqx->eax", self.Q, D)
-                Bp[c0:c1] = B
-            if tangent:
-                # V[e,q,(J,i,k),b] = sum_L S[i,J,k,L] Gw[e,q,b,L];  K[e,a,(i,k,b)] = sum_(q,J) G[e,q,a,J] V
-                Ab = A.reshape(3, 3, 3, 3, n, nq).transpose(4, 5, 1, 0, 2, 3).reshape(n, nq, 27, 3)
-                V = np.matmul(Ab, self.GwTL[c0:c1])                 # (n, q, 27, b)
-                Ks = np.matmul(self.GT[c0:c1], V.reshape(n, nq * 3, 9 * nb)).reshape(n, nb, 3, 3, nb)
-                if self.local:
-                    # condensation K B^T M^-1 B, symmetric: half of it before symmetrizing,
-                    # its columns ordered (k, b) to match the [a, i, k, b] layout
-                    MB = np.matmul(self.Minv[c0:c1], B).reshape(n, npe, nb, 3).transpose(0, 1, 3, 2)
-                    Kc = np.matmul(B.transpose(0, 2, 1), MB.reshape(n, npe, 3 * nb))
-                    Ks += (0.5 * solid.K) * Kc.reshape(n, nb, 3, 3, nb)
-                Kt[c0:c1] = Ks + Ks.transpose(0, 4, 3, 2, 1)          # K(S) + K(S)^T
+        chunks = [(c0, min(c0 + CHUNK, ne)) for c0 in range(0, ne, CHUNK)]
+        work = lambda c: self._chunk(c[0], c[1], ue_all, s, p, tangent, out)
+        with _single_threaded_blas():
+            pool = _pool()
+            parts = list(pool.map(work, chunks)) if pool is not None and len(chunks) > 1 else [work(c) for c in chunks]
+        energy = sum(e for e, _ in parts)
+        energy_f = sum(f for _, f in parts)
+        res, res_f, rnd, Kt, Bp, gv = (out[k] for k in ("res", "res_f", "rnd", "Kt", "Bp", "gv"))
         return RegionOutput(energy=energy, residual=res, residual_field=res_f, tangent=Kt, roundoff=rnd,
                             energy_field=energy_f, Bp=Bp, g=gv)
+
+    def _chunk(self, c0: int, c1: int, ue_all, s, p, tangent, out) -> tuple[float, float]:
+        """Evaluate elements ``c0:c1`` of the region into the arrays of ``out``;
+        return their (energy, d energy / d s)."""
+        sp = self.space
+        nb, nq, nloc = sp.nb, sp.nq, self.nloc
+        hybrid = self.formulation == "hybrid"
+        npe = self.Q.shape[1] if hybrid else 0
+        res, res_f, rnd, Kt, Bp, gv = (out[k] for k in ("res", "res_f", "rnd", "Kt", "Bp", "gv"))
+        solid = self.material.solid
+        diel = self.material.dielectric
+        energy = 0.0
+        energy_f = 0.0
+        n = c1 - c0
+        G = self.G[c0:c1]                  # (n, q, a, J)
+        Gw = self.Gw[c0:c1]
+        w = self.w[c0:c1]                  # (n, q)
+        Fb = np.matmul(ue_all[c0:c1].transpose(0, 2, 1)[:, None], G)  # (n, q, i, J)
+        Fb[..., 0, 0] += 1.0
+        Fb[..., 1, 1] += 1.0
+        Fb[..., 2, 2] += 1.0
+        F = Fb.transpose(2, 3, 0, 1).reshape(3, 3, n * nq)
+        J, H = det_and_inv_transpose(F)
+        if np.any(J <= 0.0):
+            raise FloatingPointError("non-positive Jacobian det F at a quadrature point")
+        wf = w.reshape(-1)
+        energy += float(wf @ solid.iso_energy(F))
+        # volumetric part: pressure-like scalar pv and its tangent coefficients
+        if self.formulation == "displacement":
+            pv = solid.dU(J)
+            energy += float(wf @ solid.U(J))
+            a_hh = solid.d2U(J) * J * J + pv * J
+        else:
+            Q = self.Q
+            pe = p[c0:c1]
+            g = np.einsum("eq,qa->ea", (J - 1.0).reshape(n, nq) * w, Q)
+            gv[c0:c1] = g
+            if self.local:   # reduced functional: pressure eliminated exactly
+                energy += 0.5 * solid.K * float(np.sum(g * np.einsum("eab,eb->ea", self.Minv[c0:c1], g)))
+            else:            # saddle functional
+                energy += float(np.sum(g * pe))
+                if math.isfinite(solid.K):
+                    Mp = np.einsum("eab,eb->ea", self.M[c0:c1], pe)
+                    energy -= 0.5 * float(np.sum(Mp * pe)) / solid.K
+            pv = (pe @ Q.T).reshape(-1)
+            a_hh = pv * J
+        a_hx = pv * J
+        P, A, Pf, ef = _stress_tangent(F, J, H, solid.mu, pv, a_hh, a_hx,
+                                       diel.eps if self.active else 0.0, self.direction, s, tangent)
+        energy_f += float(wf @ ef) if ef is not None else 0.0
+        # residual: r[e, a, i] = sum_q,J Gw[e,q,a,J] P[e,q,i,J]
+        Pb = P.reshape(3, 3, n, nq).transpose(2, 3, 1, 0)    # (n, q, J, i)
+        GwT = self.GwT[c0:c1]                                  # (n, a, q*J)
+        res[c0:c1] = np.matmul(GwT, Pb.reshape(n, nq * 3, 3)).reshape(n, nloc)
+        # size of the terms whose cancellation forms P (their round-off bounds the residual's)
+        I1 = np.einsum("ij...,ij...->...", F, F)
+        nF, nH = np.sqrt(I1), np.sqrt(np.einsum("ij...,ij...->...", H, H))
+        mag = solid.mu * J ** (-2.0 / 3.0) * (nF + I1 / 3.0 * nH) + np.abs(pv * J) * nH
+        if self.active and s:
+            mag = mag + s * np.sqrt(np.einsum("ij...,ij...->...", Pf, Pf))
+        rnd[c0:c1] = np.einsum("eqa,eq->ea", self.gnorm[c0:c1], mag.reshape(n, nq))
+        if Pf is not None:
+            Pfb = Pf.reshape(3, 3, n, nq).transpose(2, 3, 1, 0)
+            res_f[c0:c1] = np.matmul(GwT, Pfb.reshape(n, nq * 3, 3)).reshape(n, nloc)
+        if hybrid:
+            # D[e,q,a,i] = sum_J Gw[e,q,a,J] (J H)[e,q,i,J];  B = sum_q Q[q,:] D
+            JH = (J * H).reshape(3, 3, n, nq).transpose(2, 3, 1, 0)   # (n, q, J, i)
+            D = np.matmul(Gw, JH).reshape(n, nq, nloc)                # (n, q, a*3+i)
+            B = np.einsum("qa,eqx->eax", self.Q, D)
+            Bp[c0:c1] = B
+        if tangent:
+            # V[e,q,(J,i,k),b] = sum_L S[i,J,k,L] Gw[e,q,b,L];  K[e,a,(i,k,b)] = sum_(q,J) G[e,q,a,J] V
+            Ab = A.reshape(3, 3, 3, 3, n, nq).transpose(4, 5, 1, 0, 2, 3).reshape(n, nq, 27, 3)
+            V = np.matmul(Ab, self.GwTL[c0:c1])                 # (n, q, 27, b)
+            Ks = np.matmul(self.GT[c0:c1], V.reshape(n, nq * 3, 9 * nb)).reshape(n, nb, 3, 3, nb)
+            if self.local:
+                # condensation K B^T M^-1 B, symmetric: half of it before symmetrizing,
+                # its columns ordered (k, b) to match the [a, i, k, b] layout
+                MB = np.matmul(self.Minv[c0:c1], B).reshape(n, npe, nb, 3).transpose(0, 1, 3, 2)
+                Kc = np.matmul(B.transpose(0, 2, 1), MB.reshape(n, npe, 3 * nb))
+                Ks += (0.5 * solid.K) * Kc.reshape(n, nb, 3, 3, nb)
+            Kt[c0:c1] = Ks + Ks.transpose(0, 4, 3, 2, 1)          # K(S) + K(S)^T
+        return energy, energy_f
 
     def local_index(self) -> tuple[np.ndarray, np.ndarray]:
         """Global (row, col) DOF indices of every tangent entry in the layout of
