@@ -191,6 +191,12 @@ class Problem:
         u[self._mapped] = x[: self.n_u][self._map[self._mapped]]
         return u, x[self.n_u:]
 
+    def compose(self, u: np.ndarray, pressures: np.ndarray) -> np.ndarray:
+        """State vector from a full displacement vector (m; values on fixed
+        DOFs ignored, coupled groups take their first DOF's value) and the
+        pressure part (Pa)."""
+        return np.concatenate([u[self.free], pressures])
+
     def reduce_force(self, f: np.ndarray) -> np.ndarray:
         """Restrict a full nodal vector (N) to the displacement unknowns
         (coupled DOFs summed), shape (n_u,) or (n_u, m)."""

@@ -100,6 +100,9 @@ class ContinuationOptions:
     continue_after_limit: int = 4
     max_steps: int = 500
     predictor: str = "tangent"
+    #: custom load-step predictor ``f(state, lam_new, v) -> x_pred`` (``v = dx/dlam``
+    #: at ``state``), e.g. a bending predictor that carries rotations; overrides ``predictor``
+    predictor_fn: Callable | None = None
     newton: NewtonOptions = field(default_factory=NewtonOptions)
 
     def __post_init__(self):
@@ -255,7 +258,9 @@ class Continuation:
             # predictor
             dR = self.path.derivative(state.evaluation)
             r_ref = self.problem.norm(step * dR)
-            if opt.predictor == "tangent":
+            if opt.predictor_fn is not None:
+                x_pred = opt.predictor_fn(state, lam_new, self._tangent_direction(state))
+            elif opt.predictor == "tangent":
                 x_pred = state.x + step * self._tangent_direction(state)
             elif opt.predictor == "secant" and prev is not None and state.lam > prev.lam:
                 x_pred = state.x + (state.x - prev.x) * (step / (state.lam - prev.lam))
