@@ -76,8 +76,8 @@ def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
     E_t = cfg.field.to
     path = LoadPath(Loads(s={"field": 0.0}), Loads(s={"field": E_t**2}))
     describe = lambda lam: f"field {path.field(lam, 'field') / 1e6:.5g} MV/m"
-    cont = Continuation(problem, path, solver, continuation_options(cfg.solver, equal_field_checkpoints(cfg.field.steps)),
-                        describe=describe)
+    opts = continuation_options(cfg.solver, equal_field_checkpoints(cfg.field.steps))
+    cont = Continuation(problem, path, solver, opts, describe=describe)
     table = folder.table("data.csv", COLUMNS)
     vtu = None
     if cfg.output.vtu:

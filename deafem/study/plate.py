@@ -84,3 +84,4 @@ def check_solver(solver: SolverConfig) -> None:
     if solver.element == "hex8":
         raise ConfigError("solver.element: hex8 locks in bending of the thin tape (physics.md 9); "
                           "use hex20 or hex27 for plates")
+
