@@ -83,24 +83,35 @@ def initial_states(plan: SweepPlan, sf: SweepFolder, retry_failed: bool) -> tupl
 
 
 class _Outputs:
-    """Refreshes sweep.csv / sweep.json on every finished point and the plots at most every ``interval`` s."""
+    """Refreshes sweep.csv / sweep.json as points finish and plots/summary.png now and then.
+
+    Rewriting the table costs O(points); to keep a large, fast sweep from
+    spending its time there, a refresh is skipped until ``DUTY`` times the last
+    write's duration has passed (for small sweeps: every point). Plots follow
+    the same rule with at least ``interval`` seconds between them. ``final``
+    always writes everything."""
+
+    DUTY = 10.0
 
     def __init__(self, plan, sf, states, info, plots: bool, interval: float):
         self.plan, self.sf, self.states, self.info = plan, sf, states, info
         self.plots, self.interval = plots, interval
-        self._last_plot = -float("inf")
+        self._next_table = self._next_plot = -float("inf")
 
     def refresh(self, *, final: bool = False) -> None:
-        """Rewrite sweep.csv and sweep.json; the plots when ``final`` or due."""
-        write_table(self.sf.table, self.plan, self.states)
-        write_manifest(self.sf.manifest, self.plan, self.states, self.info)
-        now = time.monotonic()
-        if self.plots and (final or now - self._last_plot >= self.interval):
+        """Rewrite sweep.csv and sweep.json when due or ``final``; the plots likewise."""
+        t = time.monotonic()
+        if final or t >= self._next_table:
+            write_table(self.sf.table, self.plan, self.states)
+            write_manifest(self.sf.manifest, self.plan, self.states, self.info)
+            self._next_table = time.monotonic() + self.DUTY * (time.monotonic() - t)
+        t = time.monotonic()
+        if self.plots and (final or t >= self._next_plot):
             try:
                 plot_summary(self.sf.plots, self.plan, self.states)
             except Exception as exc:  # noqa: BLE001 - a plot must never cost the sweep its results
                 log.warning("summary plot failed: %s", exc)
-            self._last_plot = now
+            self._next_plot = time.monotonic() + max(self.interval, self.DUTY * (time.monotonic() - t))
 
 
 def _client(scheduler: str | None, workers: int):
@@ -145,8 +156,14 @@ def run_sweep(source: str | Path | dict, grid: dict[str, list[Any]] | None = Non
     earlier, possibly killed, run of the same sweep, which is resumed.
     ``workers`` sizes the LocalCluster (default: the CPUs available);
     ``scheduler`` connects to an existing Dask scheduler instead.
-    ``retry_failed`` recomputes the points recorded as failed. A validation
-    problem raises :class:`ConfigError` before anything is written."""
+    ``retry_failed`` recomputes the points recorded as failed. ``progress``
+    shows a tqdm bar (points done / failed / ETA); ``plots`` writes
+    plots/summary.png, at most every ``plot_interval`` seconds while running and
+    at the end. A validation problem raises :class:`ConfigError` before
+    anything is written.
+
+    The local cluster spawns its worker processes, which import the main
+    module again: call this from a script under ``if __name__ == "__main__":``."""
     t0 = time.perf_counter()
     if scheduler and workers is not None:
         raise ConfigError("--workers sizes the local cluster; with --scheduler the cluster's own workers are used")

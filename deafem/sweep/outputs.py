@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 import os
 from datetime import datetime, timezone
@@ -90,8 +91,6 @@ def _cell(v: Any) -> str:
     if isinstance(v, float):
         return repr(v) if math.isfinite(v) else ""
     if isinstance(v, (dict, list)):
-        import json
-
         return json.dumps(v, separators=(",", ":"))
     return str(v)
 
@@ -172,7 +171,18 @@ def _axis_values(values: list[Any]) -> tuple[np.ndarray, list[str] | None]:
     """Numeric positions of grid values and tick labels when they are not numbers."""
     if all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
         return np.array(values, dtype=float), None
-    return np.arange(len(values), dtype=float), [str(v) for v in values]
+    return np.arange(len(values), dtype=float), [_label(v) for v in values]
+
+
+def _hashable(v: Any) -> Any:
+    """A dictionary key for a grid value (lists and tables as canonical JSON)."""
+    if isinstance(v, (dict, list)):
+        return json.dumps(v, sort_keys=True)
+    return v
+
+
+def _label(v: Any) -> str:
+    return f"{v:.4g}" if isinstance(v, float) else _cell(v)
 
 
 def _sorted_if_numeric(values: list[Any]) -> list[Any]:
@@ -202,9 +212,9 @@ def plot_summary(folder: Path, plan: SweepPlan, states: dict[str, PointState]) -
     pts = plan.points
     if two_d:
         k1, k2 = keys
-        v1 = _sorted_if_numeric(list(dict.fromkeys(p.params_si[k1] for p in pts)))
-        v2 = _sorted_if_numeric(list(dict.fromkeys(p.params_si[k2] for p in pts)))
-        index = {(p.params_si[k1], p.params_si[k2]): p for p in pts}
+        v1 = _sorted_if_numeric(list({_hashable(p.params_si[k1]): p.params_si[k1] for p in pts}.values()))
+        v2 = _sorted_if_numeric(list({_hashable(p.params_si[k2]): p.params_si[k2] for p in pts}.values()))
+        index = {(_hashable(p.params_si[k1]), _hashable(p.params_si[k2])): p for p in pts}
     else:
         k1 = keys[0]
         x, labels = _axis_values([p.params_si[k1] for p in pts])
@@ -216,14 +226,13 @@ def plot_summary(folder: Path, plan: SweepPlan, states: dict[str, PointState]) -
             Z = np.full((len(v1), len(v2)), np.nan)
             for i, a in enumerate(v1):
                 for j, b in enumerate(v2):
-                    p = index.get((a, b))
+                    p = index.get((_hashable(a), _hashable(b)))
                     if p is not None:
                         Z[i, j] = _numeric(states[p.hash].results.get(c))
             im = ax.imshow(Z, origin="lower", aspect="auto", cmap="viridis")
             fig.colorbar(im, ax=ax, shrink=0.85)
-            ax.set_xticks(range(len(v2)), [f"{v:.4g}" if isinstance(v, float) else str(v) for v in v2],
-                          fontsize=7, rotation=45 if len(v2) > 6 else 0)
-            ax.set_yticks(range(len(v1)), [f"{v:.4g}" if isinstance(v, float) else str(v) for v in v1], fontsize=7)
+            ax.set_xticks(range(len(v2)), [_label(v) for v in v2], fontsize=7, rotation=45 if len(v2) > 6 else 0)
+            ax.set_yticks(range(len(v1)), [_label(v) for v in v1], fontsize=7)
             ax.set_xlabel(plan.columns[k2], fontsize=8)
             ax.set_ylabel(plan.columns[k1], fontsize=8)
             if Z.size <= 64:

@@ -1,5 +1,7 @@
 """Planning a sweep: every grid point validated before anything runs."""
 
+from pathlib import Path
+
 import pytest
 
 from deafem.cli import main
@@ -145,3 +147,10 @@ def test_cli_rejects_an_invalid_sweep_before_writing(tmp_path, capsys):
     # a single-point run of a sweep file is refused by the runner, pointing to 'deafem sweep'
     assert main(["run", str(path), "--out", str(out)]) == 2
     assert "deafem sweep" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("path", sorted(Path(__file__).parents[2].glob("studies/sweep_*.toml")), ids=lambda p: p.name)
+def test_shipped_sweep_studies_are_valid(path):
+    plan = plan_sweep(path)
+    assert len(plan.points) >= 6 and plan.name == path.stem
+    assert len(plan.shape) == 2                       # both are 2-D: heatmaps
