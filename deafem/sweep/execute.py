@@ -197,10 +197,23 @@ def run_sweep(source: str | Path | dict, grid: dict[str, list[Any]] | None = Non
         info["finished"] = True
     finally:
         bar.close()
+        if not info["finished"]:  # interrupted: pick up the points whose folders were committed meanwhile
+            _pick_up_finished(plan, sf, states)
         info["wall_time_s"] = time.perf_counter() - t0
         outputs.refresh(final=True)
     return SweepResult(sf.out, counts(states), info["computed"], len(plan.points) - len(todo),
                        time.perf_counter() - t0)
+
+
+def _pick_up_finished(plan: SweepPlan, sf: SweepFolder, states: dict[str, PointState]) -> None:
+    """Set the status of pending points whose run folders are complete on disk."""
+    for p in plan.points:
+        if states[p.hash].status == PENDING:
+            summary = sf.read_summary(p.hash)
+            if summary is not None:
+                status, reason = classify(summary)
+                states[p.hash] = PointState(status, reason, headline(summary), "computed",
+                                            summary.get("meta", {}).get("wall_time_s"))
 
 
 def _compute(plan, sf, states, todo, outputs, bar, scheduler, n_workers, retry_failed, info) -> None:

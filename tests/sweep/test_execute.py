@@ -248,3 +248,23 @@ def test_cli_sweep_on_default_local_cluster(tmp_path, capsys):
     (other / "notes.txt").write_text("mine")
     assert main(["sweep", str(study), "--out", str(other), "-q"]) == 2
     assert "holds no sweep.json" in capsys.readouterr().err
+
+
+def test_ctrl_c_keeps_finished_points_and_says_how_to_resume(tmp_path):
+    study = tmp_path / "tiny.toml"
+    study.write_text(TINY_TOML)
+    out = tmp_path / "sw"
+    proc = subprocess.Popen([sys.executable, "-m", "deafem.cli", "sweep", str(study), "--grid",
+                             "loading.field.to=1..12 kV/mm", "--out", str(out), "--workers", "2", "-q", "--no-plots"],
+                            start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 90
+    while len(complete(out)) < 2 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    os.kill(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "run the same command again to resume" in err
+    man = json.loads((out / "sweep.json").read_text())
+    assert not man["finished"]
+    done = complete(out)
+    assert 2 <= len(done) < 12 and man["counts"]["ok"] == len(done)      # the manifest matches the disk
+    assert {p["hash"] for p in man["points"] if p["status"] == "ok"} == set(done)
