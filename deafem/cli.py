@@ -34,9 +34,14 @@ def _cmd_sweep(args) -> int:
     for option in args.grid or []:
         key, values = parse_grid_option(option)
         grid[key] = values
-    res = run_sweep(args.study, grid, zipped=True if args.zip else None, out=args.out, workers=args.workers,
-                    scheduler=args.scheduler, retry_failed=args.retry_failed, progress=not args.quiet,
-                    plots=not args.no_plots)
+    try:
+        res = run_sweep(args.study, grid, zipped=True if args.zip else None, out=args.out, workers=args.workers,
+                        scheduler=args.scheduler, retry_failed=args.retry_failed, progress=not args.quiet,
+                        plots=not args.no_plots)
+    except KeyboardInterrupt:
+        print("deafem: sweep interrupted; finished points are kept, run the same command again to resume",
+              file=sys.stderr)
+        return 130
     c = res.counts
     print(f"sweep complete: {res.out} ({sum(c.values())} points: "
           f"{c['ok']} ok, {c['incomplete']} incomplete, {c['failed']} failed; {res.computed} computed, "
