@@ -103,6 +103,15 @@ class ContinuationOptions:
     #: custom load-step predictor ``f(state, lam_new, v) -> x_pred`` (``v = dx/dlam``
     #: at ``state``), e.g. a bending predictor that carries rotations; overrides ``predictor``
     predictor_fn: Callable | None = None
+    #: at a bifurcation found by load control: "switch" to the post-critical branch
+    #: by a displacement perturbation in the critical mode, follow the "primary"
+    #: (unstable) branch, or "stop"
+    bifurcation: str = "switch"
+    #: amplitude (m, max over the displacement DOFs) of the perturbation; None:
+    #: 1e-3 of the model's bounding-box diagonal
+    imperfection: float | None = None
+    #: relative tolerance on the load factor of located critical points
+    critical_tolerance: float = 1e-4
     newton: NewtonOptions = field(default_factory=NewtonOptions)
 
     def __post_init__(self):
@@ -110,6 +119,8 @@ class ContinuationOptions:
             raise ValueError(f"method must be auto, load or arclength, got {self.method!r}")
         if self.predictor not in ("tangent", "secant", "none"):
             raise ValueError(f"predictor must be tangent, secant or none, got {self.predictor!r}")
+        if self.bifurcation not in ("switch", "primary", "stop"):
+            raise ValueError(f"bifurcation must be switch, primary or stop, got {self.bifurcation!r}")
 
 
 @dataclass
@@ -163,6 +174,7 @@ class Continuation:
         self.describe = describe or (lambda lam: f"load factor {lam:.6g}")
         self.stop_reason: str | None = None
         self.limit_points: list[LimitPoint] = []
+        self.critical_points: list = []           # CriticalPoint (deafem.solve.stability)
         self.records: list[IterationRecord] = []
         self.failed_attempts = 0
         if self.opt.method != "load" and path.prescribed_varies:
@@ -269,6 +281,7 @@ class Continuation:
             if self.path.prescribed_varies:
                 r_ref = self.problem.norm(self.problem.evaluate(state.x, self.path.loads(lam_new),
                                                                 tangent=False).residual)
+            self._hook("begin_step", state, step)
             res = self._newton(x_pred, lam_new, r_ref if r_ref > 0 else None)
             self._fact_state = None
             if res.converged:
@@ -281,13 +294,33 @@ class Continuation:
                 old_s, new_s = self._stability(state), self._stability(new)
                 lost = (old_s[0] is not None and new_s[0] is not None and new_s[0] > old_s[0]) or \
                        (old_s[0] is None and old_s[1] is not None and new_s[1] is not None and new_s[1] != old_s[1])
+                if lost and old_s[0] is not None:
+                    cp = self._critical(state, new)
+                    if cp is not None and cp.kind == "bifurcation":
+                        self.critical_points.append(cp)
+                        log.info("bifurcation at %s", self.describe(cp.lam))
+                        if opt.bifurcation == "stop":
+                            self.stop_reason = (f"bifurcation at {self.describe(cp.lam)} (negative eigenvalues "
+                                                f"{cp.n_negative[0]} -> {cp.n_negative[1]}); stopped as requested")
+                            return
+                        if opt.bifurcation == "switch":
+                            switched = self._switch_branch(cp, lam_new, old_s[0], state)
+                            if switched is not None:
+                                new = switched
+                                cp.branch = "post-critical (perturbed in the critical mode)"
+                        lost = False
+                    elif cp is not None and not (self.critical_points and self.critical_points[-1].kind == "limit"):
+                        # the same limit point met again by a shorter step is not recorded twice;
+                        # arc-length locates it precisely afterwards
+                        self.critical_points.append(cp)
                 if lost:
-                    # a load step cannot pass a critical point: a "converged" state past it
-                    # belongs to another branch (or the step jumped over a limit point)
+                    # a load step cannot pass a limit point: a "converged" state past it
+                    # belongs to another branch (or the step jumped over the limit)
                     res.reason = (f"stability changed in the step (negative eigenvalues {old_s[0]} -> "
                                   f"{new_s[0]}): a critical point lies inside it")
                     self._fact_state = None
                 else:
+                    self._hook("end_step", new, step)
                     if self._unit is None:
                         self._set_scale(new, state)
                     prev, state = state, new
@@ -310,6 +343,109 @@ class Continuation:
                 return
 
     _unit: float | None = None
+
+    def _hook(self, name: str, state: State, step: float) -> None:
+        """Call ``name(state, step)`` on the problem's extra terms that define it
+        (e.g. viscous stabilization needs the last converged state and the step)."""
+        for term in self.problem.extra_terms:
+            fn = getattr(term, name, None)
+            if fn is not None:
+                fn(state, step)
+
+    def _system_tangent(self, state: State):
+        ev = state.evaluation
+        if ev.tangent is None:
+            ev = self.problem.evaluate(state.x, state.loads, tangent=True)
+            state.evaluation = ev
+        return ev.tangent
+
+    def _critical(self, a: State, b: State):
+        """Locate (regula falsi on the critical eigenvalue, equilibrium solved at
+        each trial load) and classify the critical point between the stable
+        state ``a`` and the state ``b`` with more negative eigenvalues."""
+        from .stability import CriticalPoint, classify, critical_eigenvalue
+
+        prob = self.problem
+        if prob.n_p:
+            return None   # saddle-point systems: the inertia alone is reported
+        upper = prob.symmetric
+        try:
+            # the mode that goes critical is the lowest one of the stable state a: its
+            # angle with the load direction tells a limit point from a bifurcation
+            mu_a, phi_a, _ = critical_eigenvalue(self._system_tangent(a), upper)
+            mu_b, _, _ = critical_eigenvalue(self._system_tangent(b), upper)
+        except Exception as exc:  # noqa: BLE001 - eigen-solver trouble: report, do not crash
+            log.warning("eigenvalue analysis failed (%s)", exc)
+            return None
+        kind, cos = classify(phi_a, self.path.derivative(a.evaluation)[: prob.n_sys])
+        if kind == "limit":
+            mode = phi_a / np.max(np.abs(phi_a[: prob.n_u]))
+            cp = CriticalPoint(kind=kind, lam=b.lam, lam_tolerance=b.lam - a.lam, mode=mode, eigenvalue=mu_a,
+                               load_cosine=cos, n_negative=(a.n_negative, b.n_negative))
+            cp.state = a
+            return cp
+        # bifurcation: regula falsi on the critical eigenvalue along the primary path
+        # (equilibrium solved from the stable side: b may lie on another branch)
+        lo = (a.lam, mu_a, a.x)
+        hi = (b.lam, mu_b)
+        best = (a, phi_a, mu_a)
+        v = self._tangent_direction(a)
+        tol = self.opt.critical_tolerance * max(abs(b.lam), 1e-12)
+        for _ in range(12):
+            if not (lo[1] > 0 > hi[1]) or hi[0] - lo[0] <= tol:
+                break
+            lam_t = lo[0] + (hi[0] - lo[0]) * lo[1] / (lo[1] - hi[1])
+            lam_t = min(max(lam_t, lo[0] + 0.05 * (hi[0] - lo[0])), hi[0] - 0.05 * (hi[0] - lo[0]))
+            res = self._newton(a.x + (lam_t - a.lam) * v, lam_t, None)
+            self._fact_state = None
+            if not res.converged:
+                break
+            st = State(a.step, lam_t, res.x, res.evaluation, self.path.loads(lam_t), res.iterations, "critical",
+                       None, res.records)
+            mu_t, phi_t, _ = critical_eigenvalue(self._system_tangent(st), upper)
+            best = (st, phi_t, mu_t)
+            if mu_t > 0:
+                lo = (lam_t, mu_t, res.x)
+            else:
+                hi = (lam_t, mu_t)
+        st, phi, mu = best
+        kind, cos = classify(phi, self.path.derivative(st.evaluation)[: prob.n_sys])
+        mode = phi / np.max(np.abs(phi[: prob.n_u]))
+        cp = CriticalPoint(kind=kind, lam=0.5 * (lo[0] + hi[0]), lam_tolerance=0.5 * (hi[0] - lo[0]),
+                           mode=mode, eigenvalue=mu, load_cosine=cos, n_negative=(a.n_negative, b.n_negative))
+        cp.state = st
+        return cp
+
+    def _switch_branch(self, cp, lam_new: float, n_stable: int, state: State):
+        """Perturb the located critical state along the mode (amplitudes
+        ``imperfection x 1, 10, 100, 1000``, both signs) and solve at
+        ``lam_new``; return the first state on a branch with no more negative
+        eigenvalues than before the critical point (None if none is found)."""
+        prob = self.problem
+        amp = self.opt.imperfection
+        if amp is None:
+            X = prob.space.node_coords
+            amp = 1e-3 * float(np.linalg.norm(X.max(axis=1) - X.min(axis=1)))
+        full = np.zeros(prob.n)
+        full[: prob.n_sys] = cp.mode
+        base = cp.state.x if getattr(cp, "state", None) is not None else state.x
+        # growing amplitudes, both signs: a small perturbation may fall back onto the
+        # (unstable) primary branch when the step ends well past the critical load
+        for a in [sgn * amp * 10.0**j for j in range(4) for sgn in (1.0, -1.0)]:
+            res = self._newton(base + a * full, lam_new, None)
+            self._fact_state = None
+            if not res.converged:
+                continue
+            new = self._converged_state(State(state.step + 1, lam_new, res.x, res.evaluation, self.path.loads(lam_new),
+                                              res.iterations, "load", self._negative() if res.iterations else None,
+                                              res.records, arc=state.arc + (lam_new - state.lam)))
+            if new.iterations == 0:
+                self._factorized_at(new)
+            n_new = self._stability(new)[0]
+            if n_new is not None and n_new <= n_stable:
+                cp.amplitude = a
+                return new
+        return None
 
     def _set_scale(self, new: State, old: State) -> None:
         dlam = new.lam - old.lam

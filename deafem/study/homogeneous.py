@@ -234,6 +234,8 @@ def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
         "dofs": problem.n, "elements": space.nel, "element": space.element,
         "formulation": cfg.solver.formulation, "linear_solver": solver.name,
         "steps": len(states) - 1, "failed_attempts": cont.failed_attempts,
+        "critical_points": [c.as_dict(describe) for c in cont.critical_points],
+        "bifurcations": [c.as_dict(describe) for c in cont.critical_points if c.kind == "bifurcation"],
         "timing": newton_statistics(cont.records),
     }
     if lim is not None and lim_cf is not None:
