@@ -173,8 +173,10 @@ def run_sweep(source: str | Path | dict, grid: dict[str, list[Any]] | None = Non
     sf = SweepFolder(out if out is not None else Path("runs") / f"{plan.name}-sweep")
     if sf.out.exists() and not sf.out.is_dir():
         raise ConfigError(f"output {sf.out} exists and is not a folder")
-    if sf.out.is_dir() and any(sf.out.iterdir()) and not sf.manifest.exists():
-        raise ConfigError(f"output folder {sf.out} is not empty and holds no sweep.json; choose another --out")
+    foreign = sf.foreign_entries()
+    if foreign:
+        raise ConfigError(f"output folder {sf.out} is not a sweep folder (it holds {', '.join(foreign[:5])}); "
+                          "choose another --out")
     sf.create()
     removed = sf.remove_stale_partials()
     if removed:
@@ -183,10 +185,10 @@ def run_sweep(source: str | Path | dict, grid: dict[str, list[Any]] | None = Non
     n_workers = workers or default_workers()
     info = {"started_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"), "finished": False,
             "scheduler": scheduler or f"LocalCluster({min(n_workers, max(len(todo), 1))} worker processes)",
-            "retry_failed": retry_failed, "to_compute": len(todo), "reused": len(plan.points) - len(todo)}
+            "retry_failed": retry_failed, "to_compute": len(todo), "reused": len(plan.points) - len(todo),
+            "computed": 0}
     outputs = _Outputs(plan, sf, states, info, plots, plot_interval)
     outputs.refresh()
-    info["computed"] = 0
     c0 = counts(states)
     bar = tqdm(total=len(plan.points), initial=len(plan.points) - len(todo), desc=f"sweep {plan.name}",
                unit="pt", disable=not progress, dynamic_ncols=True)

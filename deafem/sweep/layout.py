@@ -60,6 +60,15 @@ class SweepFolder:
         self.table = self.out / "sweep.csv"
         self.attempts = self.out / "attempts.jsonl"
 
+    def foreign_entries(self) -> list[str]:
+        """Names in ``out`` that are not part of a sweep folder (an existing
+        non-sweep folder is never used as one)."""
+        own = {p.name for p in (self.points, self.failed, self.locks, self.plots, self.manifest, self.table,
+                                self.attempts)}
+        if not self.out.is_dir():
+            return []
+        return sorted(e.name for e in self.out.iterdir() if e.name not in own and not e.name.endswith(".tmp"))
+
     def create(self) -> None:
         """Create the folder and its sub folders (existing content is kept)."""
         for d in (self.points, self.failed, self.locks):

@@ -247,7 +247,8 @@ def test_cli_sweep_on_default_local_cluster(tmp_path, capsys):
     other.mkdir()
     (other / "notes.txt").write_text("mine")
     assert main(["sweep", str(study), "--out", str(other), "-q"]) == 2
-    assert "holds no sweep.json" in capsys.readouterr().err
+    assert "is not a sweep folder (it holds notes.txt)" in capsys.readouterr().err
+    assert sorted(e.name for e in other.iterdir()) == ["notes.txt"]
 
 
 def test_ctrl_c_keeps_finished_points_and_says_how_to_resume(tmp_path):
@@ -268,3 +269,19 @@ def test_ctrl_c_keeps_finished_points_and_says_how_to_resume(tmp_path):
     done = complete(out)
     assert 2 <= len(done) < 12 and man["counts"]["ok"] == len(done)      # the manifest matches the disk
     assert {p["hash"] for p in man["points"] if p["status"] == "ok"} == set(done)
+
+
+def test_stale_partial_folders_are_removed_and_recomputed(tmp_path, scheduler):
+    from deafem.sweep import plan_sweep
+
+    grid = {"loading.field.to": ["6 kV/mm"]}
+    h = plan_sweep(TINY, grid).points[0].hash
+    out = tmp_path / "sw"                                   # killed before its first sweep.json was written
+    for name in (f"{h}.partial", "0123456789ab.partial"):
+        (out / "points" / name).mkdir(parents=True)
+        (out / "points" / name / "data.csv").write_text("half a row")
+    (out / "locks").mkdir()
+    res = run_sweep(TINY, grid, out=out, scheduler=scheduler, progress=False, plots=False)
+    assert res.computed == 1 and res.counts["ok"] == 1
+    assert sorted(d.name for d in (out / "points").iterdir()) == [h]
+    assert "half a row" not in (out / "points" / h / "data.csv").read_text()
