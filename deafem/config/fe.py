@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Literal, Optional
 
 from pydantic import Field, model_validator
 
 from ..materials import Material, elastomer, tape
-from .base import ElectricField, Pressure, StrictModel
+from .base import ElectricField, Length, Pressure, StrictModel
 
 
 class ElastomerConfig(StrictModel):
@@ -41,6 +41,16 @@ class TapeConfig(StrictModel):
         return tape(self.E, self.nu, name=name)
 
 
+class StabilizationConfig(StrictModel):
+    """Viscous stabilization (ABAQUS-style): damping factor set from the
+    dissipated energy ``fraction`` of the first step, or given as ``factor`` (Pa);
+    a warning when the dissipated energy exceeds ``warn_fraction`` of the strain energy."""
+
+    fraction: float = Field(2e-4, gt=0, lt=1)
+    factor: Optional[Pressure] = None
+    warn_fraction: float = Field(0.05, gt=0, le=1)
+
+
 class SolverConfig(StrictModel):
     """Nonlinear and linear solver settings of an FE study."""
 
@@ -56,6 +66,9 @@ class SolverConfig(StrictModel):
     predictor: Literal["tangent", "secant", "none"] = "tangent"
     continue_after_limit: int = Field(6, ge=0, le=1000, description="steps taken past a limit point")
     max_steps: int = Field(400, ge=1)
+    bifurcation: Literal["switch", "primary", "stop"] = "switch"
+    imperfection: Optional[Length] = Field(None, gt=0, description="branch-switching perturbation amplitude (m)")
+    stabilization: Optional[StabilizationConfig] = None
 
 
 class OutputConfig(StrictModel):

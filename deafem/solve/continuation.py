@@ -333,7 +333,8 @@ class Continuation:
             log.info("load step to %s failed (%s); cutting", self.describe(lam_new), res.reason)
             cuts += 1
             dlam = step * opt.cut
-            if opt.method == "auto" and cuts >= opt.switch_after_cuts and prev is not None:
+            stepwise = any(hasattr(t, "begin_step") for t in self.problem.extra_terms)
+            if opt.method == "auto" and cuts >= opt.switch_after_cuts and prev is not None and not stepwise:
                 log.info("switching to arc-length at %s", self.describe(state.lam))
                 yield from self._arclength(state, prev, dlam)
                 return

@@ -32,8 +32,9 @@ from ..results.run_folder import RunFolder
 from ..results.surface import deformed_surface, export_surface
 from ..results.vtu import VtuSeries
 from ..solve.continuation import Continuation, LoadPath
-from .fe_common import (StepProgress, continuation_options, equal_field_checkpoints, make_linear_solver,
-                        newton_statistics, region_ids, storage_is_upper, vertex_point_data)
+from .fe_common import (StepProgress, add_stabilization, continuation_options, equal_field_checkpoints,
+                        make_linear_solver, newton_statistics, region_ids, storage_is_upper, vertex_point_data,
+                        write_modes)
 from .plate import PlateMaterials, PlateSource, build_plate, check_solver, plate_problem
 
 log = logging.getLogger(__name__)
@@ -62,7 +63,7 @@ class Config(StrictModel):
 COLUMNS = ["step", "field_V_per_m", "curvature_per_m", "curvature_fit_per_m", "curvature_fit_middle_per_m",
            "angle_rad", "arc_length_mismatch", "tip_uz_m", "tip_ux_m", "free_edge_mean_uz_m",
            "elastic_energy_J", "electric_energy_J", "total_energy_J",
-           "newton_iterations", "negative_eigenvalues", "method"]
+           "dissipated_energy_fraction", "newton_iterations", "negative_eigenvalues", "method"]
 
 
 def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
@@ -72,6 +73,7 @@ def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
     space, regions, problem = plate_problem(plate, cfg.materials, cfg.solver,
                                             symmetric=storage_is_upper(cfg.solver))
     solver = make_linear_solver(cfg.solver, problem)
+    stab = add_stabilization(cfg.solver, problem)
     mult = 2.0 if plate.half else 1.0
     E_t = cfg.field.to
     path = LoadPath(Loads(s={"field": 0.0}), Loads(s={"field": E_t**2}))
@@ -100,6 +102,7 @@ def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
                "angle_rad": m.angle, "arc_length_mismatch": m.arc_length_mismatch,
                "tip_uz_m": m.tip_u_z, "tip_ux_m": m.tip_u_x, "free_edge_mean_uz_m": float(uv[far, 2].mean()),
                "elastic_energy_J": e_mech, "electric_energy_J": e_el, "total_energy_J": e_mech + e_el,
+               "dissipated_energy_fraction": stab.last_fraction if stab is not None else 0.0,
                "newton_iterations": state.iterations,
                "negative_eigenvalues": -1 if state.n_negative is None else state.n_negative,
                "method": state.method}
@@ -120,6 +123,12 @@ def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
                                                                   "elastic_energy_J", "electric_energy_J")},
         "first_instability": first_unstable,
         "limit_points": [{"field_V_per_m": path.field(lp.lam, "field")} for lp in cont.limit_points],
+        "bifurcations": write_modes(folder, space, problem,
+                                    [c for c in cont.critical_points if c.kind == "bifurcation"], describe),
+        "stabilization": None if stab is None else {
+            "factor_Pa": stab.factor, "dissipated_energy_J": mult * stab.dissipated,
+            "dissipated_fraction_of_strain_energy": stab.last_fraction,
+            "above_warning_threshold": stab.last_fraction > stab.warn_fraction},
         "plate": {"half_model": plate.half, "strips": plate.strips, "cells": cfg.plate.geometry.cells
                   if cfg.plate.mesh_file is None else None, "centreline_exact": plate.centreline_location()[2]},
         "dofs": problem.n_sys, "elements": space.nel, "element": space.element,

@@ -42,7 +42,58 @@ def continuation_options(cfg: SolverConfig, checkpoints: list[float], *, initial
         method=method or cfg.method, checkpoints=list(checkpoints),
         initial_step=min(initial_step or first, cfg.max_step), min_step=cfg.min_step, max_step=cfg.max_step,
         adaptive=cfg.adaptive, continue_after_limit=cfg.continue_after_limit, max_steps=cfg.max_steps,
-        predictor=cfg.predictor, newton=NewtonOptions(rtol=cfg.rtol, max_iter=cfg.max_iterations))
+        predictor=cfg.predictor, bifurcation=cfg.bifurcation, imperfection=cfg.imperfection,
+        newton=NewtonOptions(rtol=cfg.rtol, max_iter=cfg.max_iterations))
+
+
+def add_stabilization(cfg: SolverConfig, problem: Problem):
+    """Attach viscous stabilization to ``problem`` when the config asks for it."""
+    if cfg.stabilization is None:
+        return None
+    from ..solve.stabilization import ViscousStabilization
+
+    st = ViscousStabilization(problem, fraction=cfg.stabilization.fraction, factor=cfg.stabilization.factor,
+                              warn_fraction=cfg.stabilization.warn_fraction)
+    problem.extra_terms.append(st)
+    return st
+
+
+def write_modes(folder, space: HexSpace, problem: Problem, critical_points, describe) -> list[dict]:
+    """Write every critical mode as VTU (displacement shape at the vertices,
+    dimensionless, max 1) and a PNG map of its out-of-plane component over the
+    top surface; return the summary entries with their file names."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..results.vtu import VtuSeries
+
+    out = []
+    for k, cp in enumerate(critical_points):
+        full = np.zeros(problem.n)
+        full[: problem.n_sys] = cp.mode
+        u = problem.expand_increment(full[: problem.n_u])
+        uv = space.vertex_displacement(u)
+        series = VtuSeries(folder.fields, space.mesh, stem=f"mode_{k}")
+        series.write(cp.lam, {"mode_shape": uv})
+        cp.mode_file = f"fields/mode_{k}_0000.vtu"
+        P = space.mesh.p
+        top = P[2] >= P[2].max() - 1e-12
+        fig, ax = plt.subplots(figsize=(5.5, 4.0))
+        tc = ax.tricontourf(P[0, top] * 1e3, P[1, top] * 1e3, uv[top, 2], levels=21, cmap="RdBu_r")
+        fig.colorbar(tc, ax=ax, label="out-of-plane mode component (-)")
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("y (mm)")
+        ax.set_aspect("equal")
+        ax.set_title(f"{cp.kind} at {describe(cp.lam)}")
+        fig.tight_layout()
+        fig.savefig(folder.plots / f"mode_{k}.png", dpi=130)
+        plt.close(fig)
+        entry = cp.as_dict(describe)
+        entry["mode_png"] = f"plots/mode_{k}.png"
+        out.append(entry)
+    return out
 
 
 def equal_field_checkpoints(steps: int) -> list[float]:
