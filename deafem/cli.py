@@ -57,7 +57,8 @@ def _add_sweep_parser(sub) -> None:
                                    "(loading.field.to, params.p); VALUES a comma list (1,2,3), an integer range "
                                    "(1..5) or numbers with one trailing unit (18,20,22.4 kV/mm). A [sweep] table "
                                    "in the TOML gives the same (grid = {...}, zip = false). Exit status: 0 all "
-                                   "points ok or incomplete, 1 some failed, 2 invalid sweep (nothing run).")
+                                   "points ok or incomplete, 1 some failed, 2 invalid sweep (nothing run), "
+                                   "130 interrupted (rerun to resume).")
     s.add_argument("study", help="path of the study TOML (may hold a [sweep] table)")
     s.add_argument("--grid", action="append", metavar="KEY=VALUES", help="a swept key and its values (repeatable)")
     s.add_argument("--zip", action="store_true", help="pair the value lists instead of taking all combinations")
