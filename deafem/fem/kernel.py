@@ -38,9 +38,23 @@ from .space import HexSpace
 
 CHUNK = 48  # elements per chunk: keeps the (chunk, nq, 81) tangent in cache
 
+def _default_threads() -> int:
+    """Kernel threads: ``DEAFEM_THREADS`` or ``OMP_NUM_THREADS`` if set (Dask
+    workers set the latter to 1), else the CPUs this process may use, at most 2."""
+    for var in ("DEAFEM_THREADS", "OMP_NUM_THREADS"):
+        v = os.environ.get(var)
+        if v and v.isdigit() and int(v) > 0:
+            return int(v)
+    try:
+        n = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        n = os.cpu_count() or 1
+    return max(1, min(2, n))
+
+
 #: threads evaluating element chunks concurrently (numpy releases the GIL in the
 #: heavy operations); BLAS itself runs single-threaded meanwhile
-THREADS = min(2, os.cpu_count() or 1)
+THREADS = _default_threads()
 _POOL: ThreadPoolExecutor | None = None
 
 

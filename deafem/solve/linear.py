@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import ctypes
+import functools
 import logging
 import time
 
@@ -98,8 +99,11 @@ def _perm_sign(perm: np.ndarray) -> int:
     return sign
 
 
+@functools.lru_cache(maxsize=1)
 def _load_mkl():
-    from pypardiso.pardiso_wrapper import PyPardisoSolver  # finds mkl_rt the way pypardiso does
+    """The MKL runtime library, found once per process the way pypardiso finds it
+    (its search of the disk costs about 0.2 s)."""
+    from pypardiso.pardiso_wrapper import PyPardisoSolver
 
     return PyPardisoSolver().libmkl
 
@@ -223,8 +227,9 @@ class PardisoSolver:
             pass
 
 
+@functools.lru_cache(maxsize=1)
 def pardiso_available() -> bool:
-    """True when MKL PARDISO can be loaded."""
+    """True when MKL PARDISO can be loaded (checked once per process)."""
     try:
         _load_mkl()
         return True
