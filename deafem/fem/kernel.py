@@ -53,7 +53,7 @@ def _default_threads() -> int:
 
 
 #: threads evaluating element chunks concurrently (numpy releases the GIL in the
-#: heavy operations); BLAS itself runs single-threaded meanwhile
+#: heavy operations); OpenBLAS itself runs single-threaded (see deafem/__init__.py)
 THREADS = _default_threads()
 _POOL: ThreadPoolExecutor | None = None
 
@@ -65,20 +65,6 @@ def _pool() -> ThreadPoolExecutor | None:
     if _POOL is None:
         _POOL = ThreadPoolExecutor(max_workers=THREADS, thread_name_prefix="deafem-kernel")
     return _POOL
-
-
-_CONTROLLER = None
-
-
-def _single_threaded_blas():
-    """Context limiting BLAS to one thread (small batched products lose to
-    thread start-up; the chunks are parallel instead)."""
-    global _CONTROLLER
-    if _CONTROLLER is None:
-        from threadpoolctl import ThreadpoolController
-
-        _CONTROLLER = ThreadpoolController()
-    return _CONTROLLER.limit(limits=1, user_api="blas")
 
 
 @dataclass
@@ -183,9 +169,8 @@ class RegionKernel:
         ue_all = u[sp.edofs[self.elems]].reshape(ne, nb, 3)
         chunks = [(c0, min(c0 + CHUNK, ne)) for c0 in range(0, ne, CHUNK)]
         work = lambda c: self._chunk(c[0], c[1], ue_all, s, p, tangent, out)
-        with _single_threaded_blas():
-            pool = _pool()
-            parts = list(pool.map(work, chunks)) if pool is not None and len(chunks) > 1 else [work(c) for c in chunks]
+        pool = _pool()
+        parts = list(pool.map(work, chunks)) if pool is not None and len(chunks) > 1 else [work(c) for c in chunks]
         energy = sum(e for e, _ in parts)
         energy_f = sum(f for _, f in parts)
         res, res_f, rnd, Kt, Bp, gv = (out[k] for k in ("res", "res_f", "rnd", "Kt", "Bp", "gv"))
