@@ -35,7 +35,7 @@ from ..solve.continuation import Continuation, LoadPath
 from .fe_common import (StepProgress, add_stabilization, continuation_options, equal_field_checkpoints,
                         make_linear_solver, newton_statistics, region_ids, storage_is_upper, vertex_point_data,
                         write_modes)
-from .plate import PlateMaterials, PlateSource, build_plate, check_solver, plate_problem
+from .plate import PlateMaterials, PlateSource, PlateSupports, build_plate, check_solver, plate_problem
 
 log = logging.getLogger(__name__)
 
@@ -55,6 +55,7 @@ class Config(StrictModel):
     description: str = ""
     plate: PlateSource = Field(default_factory=PlateSource)
     materials: PlateMaterials = Field(default_factory=PlateMaterials)
+    supports: PlateSupports = Field(default_factory=PlateSupports)
     field: FieldRamp
     solver: SolverConfig = Field(default_factory=SolverConfig)
     output: PlateOutput = Field(default_factory=PlateOutput)
@@ -71,7 +72,7 @@ def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
     check_solver(cfg.solver)
     plate = build_plate(cfg.plate)
     space, regions, problem = plate_problem(plate, cfg.materials, cfg.solver,
-                                            symmetric=storage_is_upper(cfg.solver))
+                                            symmetric=storage_is_upper(cfg.solver), supports=cfg.supports)
     solver = make_linear_solver(cfg.solver, problem)
     stab = add_stabilization(cfg.solver, problem)
     mult = 2.0 if plate.half else 1.0

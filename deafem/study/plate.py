@@ -5,6 +5,7 @@ constraints, the field channel)."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 from pydantic import Field, model_validator
@@ -46,13 +47,23 @@ def build_plate(source: PlateSource) -> PlateMesh:
     return build_layered_plate(source.geometry)
 
 
+class PlateSupports(StrictModel):
+    """Supports besides the clamp: ``lateral = "rollers"`` holds ``u_y = 0`` on
+    the side faces (y = 0 and y = W), i.e. plane strain across the plate
+    (physics.md 5.5: a fully covered plate on rollers reproduces PS-3)."""
+
+    lateral: Literal["free", "rollers"] = "free"
+
+
 def plate_problem(plate: PlateMesh, materials: PlateMaterials, solver: SolverConfig, *, symmetric: bool,
-                  channel: str = "field") -> tuple[HexSpace, list[Region], Problem]:
+                  channel: str = "field", supports: PlateSupports | None = None
+                  ) -> tuple[HexSpace, list[Region], Problem]:
     """Space, regions and the problem of a plate clamped on its ``clamp``
     boundary (all components), with ``u_y = 0`` on the ``symmetry`` plane of a
-    half model. The ``active`` region carries the field channel; the tape
-    regions use the displacement formulation (their strains stay small and
-    they are compressible), the elastomer the configured one."""
+    half model (and on the ``side`` faces with lateral rollers). The ``active``
+    region carries the field channel; the tape regions use the displacement
+    formulation (their strains stay small and they are compressible), the
+    elastomer the configured one."""
     space = HexSpace(plate.mesh, solver.element)
     el = materials.elastomer.material("VHB")
     tp = materials.tape.material("tape")
@@ -75,6 +86,10 @@ def plate_problem(plate: PlateMesh, materials: PlateMaterials, solver: SolverCon
         if "symmetry" not in plate.boundaries:
             raise MeshError("a half model needs a 'symmetry' boundary")
         fixed.append(space.dofs_of(space.facet_nodes(plate.boundaries["symmetry"]), [1]))
+    if supports is not None and supports.lateral == "rollers":
+        if "side" not in plate.boundaries:
+            raise MeshError("lateral rollers need a 'side' boundary")
+        fixed.append(space.dofs_of(space.facet_nodes(plate.boundaries["side"]), [1]))
     problem = Problem(space, regions, np.unique(np.concatenate(fixed)), symmetric=symmetric)
     return space, regions, problem
 

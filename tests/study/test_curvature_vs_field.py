@@ -1,0 +1,88 @@
+"""The plate study against the closed forms of physics.md 5.5 (PS-3, PS-3b),
+the half model against the full one, and its outputs."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+import trimesh
+
+from deafem.analytic import apparent_curvature
+from deafem.study import run_study
+
+PS_COEFF = 7.15265e-14          # plane-strain laminate curvature / E0^2, 1/m per (V/m)^2 (physics.md 5.4)
+
+
+def run(tmp_path, name, cfg):
+    out = run_study({"kind": "curvature_vs_field", "name": name, **cfg}, tmp_path / name, progress=False)
+    with (out / "data.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    return out, json.loads((out / "summary.json").read_text()), rows
+
+
+def ps3(active_length):
+    """PS-3: fully covered 25 mm strip of the 3-cell stack on lateral rollers (plane strain)."""
+    return {"plate": {"geometry": {"length": "25 mm", "width": "1 mm", "active_length": active_length,
+                                   "active_width": "1 mm", "cells": 3, "element_size_x": "0.25 mm",
+                                   "element_size_y": "1 mm", "edge_element_size": None,
+                                   "stiffeners": {"kind": "full"}, "model": "full"}},
+            "materials": {"elastomer": {"incompressible": True}},
+            "supports": {"lateral": "rollers"},
+            "field": {"to": "2 kV/mm", "steps": 1}, "solver": {"max_step": 1.0},
+            "output": {"vtu": False, "plots": False, "surface": "none"}}
+
+
+def test_ps3_plane_strain_laminate(tmp_path):
+    _, s, rows = run(tmp_path, "ps3", ps3("25 mm"))
+    E = float(rows[-1]["field_V_per_m"])
+    ref = PS_COEFF * E**2
+    assert abs(float(rows[-1]["curvature_per_m"]) / ref - 1) < 1.5e-3      # measured -0.08 %
+    assert abs(float(rows[-1]["curvature_fit_per_m"]) / ref - 1) < 1e-3   # measured +0.01 %
+
+
+def test_ps3b_passive_end_zones_give_the_apparent_curvature(tmp_path):
+    """1.5 mm field-free zones at both ends: the tip-point curvature is the
+    apparent one of physics.md 5.5 (factor 0.8800 at small deflection)."""
+    _, s, rows = run(tmp_path, "ps3b", ps3("22 mm"))
+    E = float(rows[-1]["field_V_per_m"])
+    kappa_app = float(apparent_curvature(PS_COEFF * E**2, 1.5e-3, 22e-3, 1.5e-3))
+    assert abs(float(rows[-1]["curvature_per_m"]) / kappa_app - 1) < 2e-3  # measured +0.03 %
+
+
+TINY = {"plate": {"geometry": {"length": "12 mm", "width": "8 mm", "active_length": "10 mm",
+                               "active_width": "6 mm", "cells": 1, "element_size": "2 mm",
+                               "edge_element_size": "1 mm", "stiffeners": {"count": 1, "width": "2 mm"}}},
+        "field": {"to": "6 kV/mm", "steps": 2},
+        "output": {"vtu": True, "plots": True, "surface": "stl"}}
+
+
+def with_model(model):
+    cfg = json.loads(json.dumps(TINY))
+    cfg["plate"]["geometry"]["model"] = model
+    return cfg
+
+
+def test_half_model_equals_full_model_and_outputs(tmp_path):
+    out, s_half, half = run(tmp_path, "half", with_model("half"))
+    _, s_full, full = run(tmp_path, "full", with_model("full"))
+    assert s_half["plate"]["half_model"] and not s_full["plate"]["half_model"]
+    assert s_full["dofs"] > 1.8 * s_half["dofs"]
+    for a, b in zip(half[1:], full[1:]):
+        for key in ("curvature_per_m", "tip_uz_m", "elastic_energy_J"):
+            assert float(a[key]) == pytest.approx(float(b[key]), rel=1e-8)
+    # small fields: curvature close to E0^2 scaling
+    k = {round(float(r["field_V_per_m"])): float(r["curvature_per_m"]) for r in half[1:]}
+    assert k[6000000] / k[3000000] == pytest.approx(4.0, rel=0.01)
+    assert s_half["stop_reason"].startswith("target reached")
+    # outputs
+    surf = trimesh.load(out / "deformed_top.stl")
+    assert surf.bounds[1][1] - surf.bounds[0][1] == pytest.approx(8e-3, rel=0.01)   # mirrored: the full plate
+    assert len(list((out / "fields").glob("state_*.vtu"))) == len(half)
+    import meshio
+
+    m = meshio.read(sorted((out / "fields").glob("state_*.vtu"))[-1])
+    assert {"green_lagrange_xx", "green_lagrange_yy", "green_lagrange_xy", "region_id"} <= set(m.cell_data)
+    assert np.abs(m.point_data["displacement_m"][:, 2]).max() > 0
+    for png in ("curvature_vs_field.png", "energy_vs_field.png", "tip_deflection_vs_field.png"):
+        assert (out / "plots" / png).stat().st_size > 1000
