@@ -145,7 +145,56 @@ def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
             summary["surface_file"] = f"deformed_top.{cfg.output.surface} (m, full plate)"
     if cfg.output.plots and len(rows) > 1:
         _plots(folder, rows, cfg, plate)
+        if last is not None:
+            summary["strain_band"] = _strain_map(folder, plate, space, last[1], rows[-1]["field_V_per_m"])
     return summary
+
+
+def _strain_map(folder, plate, space, u, field) -> dict:
+    """PNG map of the lateral Green-Lagrange strain E_yy in the top elastomer
+    layer (just below the strips) and its profile across the plate at
+    mid-length (the strain band along the strip edges, physics.md 7.4);
+    returns the profile's peak (dimensionless) and where it is (m)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..measure.strain import green_lagrange_cells
+
+    E = green_lagrange_cells(space, u)
+    c = plate.mesh.p[:, plate.mesh.t].mean(axis=1)
+    elast = np.concatenate([plate.regions.get(k, np.array([], int)) for k in ("active", "cover", "border")])
+    ztop = float(plate.mesh.p[2, plate.mesh.t[:, elast]].max())
+    layer = elast[np.abs(c[2, elast] - c[2, elast][np.argmax(c[2, elast])]) < 1e-12]
+    x, y, eyy = c[0, layer], c[1, layer], E[layer, 1, 1]
+    if plate.half:   # mirror for the picture
+        x, y, eyy = np.concatenate([x, x]), np.concatenate([y, plate.width - y]), np.concatenate([eyy, eyy])
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4))
+    tc = ax.tricontourf(x * 1e3, y * 1e3, eyy, levels=21, cmap="viridis")
+    fig.colorbar(tc, ax=ax, label="E_yy (-)")
+    for y0, y1 in plate.strips:
+        for yy in (y0, y1):
+            ax.axhline(yy * 1e3, color="w", lw=0.6, ls="--")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.set_aspect("equal")
+    ax.set_title(f"lateral strain under the strips, {field / 1e6:.4g} kV/mm")
+    xm = x[np.argmin(np.abs(x - 0.5 * plate.length))]
+    sel = np.abs(x - xm) < 1e-12
+    order = np.argsort(y[sel])
+    bx.plot(y[sel][order] * 1e3, eyy[sel][order], "o-", ms=3, color="k")
+    for y0, y1 in plate.strips:
+        bx.axvspan(y0 * 1e3, y1 * 1e3, color="0.85")
+    bx.set_xlabel("y (mm)")
+    bx.set_ylabel(f"E_yy at x = {xm * 1e3:.2f} mm (-)")
+    bx.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(folder.plots / "strain_band.png", dpi=130)
+    plt.close(fig)
+    k = int(np.argmax(eyy[sel]))
+    return {"layer_top_z_m": ztop, "profile_x_m": float(xm), "peak_E_yy": float(eyy[sel][k]),
+            "peak_y_m": float(y[sel][k]), "png": "plots/strain_band.png"}
 
 
 def _plots(folder, rows, cfg: Config, plate) -> None:
