@@ -19,34 +19,51 @@ import scipy.sparse as sp
 
 @dataclass
 class _Block:
-    S: sp.csr_matrix      # (nnz, size) 0/1: CSR data position <- block value entry
+    S: sp.csr_matrix      # (nnz, size) weights: CSR data position <- block value entry
     size: int             # number of entries of the block's value array
 
 
 class SparsePattern:
     """CSR structure of an ``n x n`` reduced matrix assembled from blocks.
 
-    ``reduce`` maps a global index to its reduced index (``-1`` = eliminated).
+    ``reduce`` maps global indices to reduced unknowns: either an index
+    vector (``-1`` = eliminated) or a sparse matrix ``T`` (n_global x n) of
+    weights, for multipoint constraints; the reduced matrix is ``T^T K T``.
     Each block is given by ``(rows, cols)`` arrays of global indices with the
     shape of the block's values (e.g. ``(ne, nloc, nloc)``).
     """
 
-    def __init__(self, n: int, reduce: np.ndarray, blocks: list[tuple[np.ndarray, np.ndarray]],
-                 *, upper: bool = True):
+    def __init__(self, n: int, reduce, blocks: list[tuple[np.ndarray, np.ndarray]], *, upper: bool = True):
         self.n = n
         self.upper = upper
+        if not sp.issparse(reduce):
+            reduce = np.asarray(reduce)
+            ok = reduce >= 0
+            reduce = sp.csr_matrix((np.ones(int(ok.sum())), (np.nonzero(ok)[0], reduce[ok])),
+                                   shape=(len(reduce), n))
+        T = sp.csr_matrix(reduce)
+        T.sort_indices()
+        cnt = np.diff(T.indptr)
         keys_all = []
         prepared = []
         for rows, cols in blocks:
-            r = reduce[rows.ravel()]
-            c = reduce[cols.ravel()]
-            ok = (r >= 0) & (c >= 0)
+            r = rows.ravel()
+            c = cols.ravel()
+            nr, nc = cnt[r], cnt[c]
+            rep = nr * nc                                  # reduced entries each value feeds
+            e = np.repeat(np.arange(r.size), rep)
+            k = np.arange(e.size) - np.repeat(np.cumsum(rep) - rep, rep)
+            ncol = nc[e]
+            pa = T.indptr[r[e]] + k // np.maximum(ncol, 1)
+            pb = T.indptr[c[e]] + k % np.maximum(ncol, 1)
+            a, b = T.indices[pa], T.indices[pb]
+            w = T.data[pa] * T.data[pb]
             if upper:
-                ok &= r <= c
-            keep = np.nonzero(ok)[0]
-            keys = r[keep].astype(np.int64) * n + c[keep]
+                keep = a <= b
+                e, a, b, w = e[keep], a[keep], b[keep], w[keep]
+            keys = a.astype(np.int64) * n + b
             keys_all.append(keys)
-            prepared.append((keep, keys, rows.size))
+            prepared.append((e, w, keys, rows.size))
         # every diagonal entry is stored (required by symmetric direct solvers)
         diag = np.arange(n, dtype=np.int64) * (n + 1)
         uniq, inv = np.unique(np.concatenate(keys_all + [diag]), return_inverse=True)
@@ -57,9 +74,9 @@ class SparsePattern:
         np.cumsum(np.bincount(rows_u, minlength=n), out=self.indptr[1:])
         self.blocks: list[_Block] = []
         start = 0
-        for keep, keys, size in prepared:
+        for e, w, keys, size in prepared:
             target = inv[start:start + len(keys)]
-            S = sp.csr_matrix((np.ones(len(keep)), (target, keep)), shape=(self.nnz, size))
+            S = sp.csr_matrix((w, (target, e)), shape=(self.nnz, size))
             self.blocks.append(_Block(S=S, size=size))
             start += len(keys)
 

@@ -95,13 +95,21 @@ class Problem:
     ``fixed`` are the constrained DOFs (global vector indices); their values
     come from ``Loads.prescribed``. ``couplings`` are groups of DOFs that
     share one unknown (e.g. the normal displacement of a face kept plane and
-    free to move); a group must not contain fixed DOFs. ``dead_load`` is a
-    full-length nodal force vector (N) scaled by ``Loads.traction``.
-    ``symmetric`` selects upper triangular storage for symmetric solvers
-    (PARDISO)."""
+    free to move); a group must not contain fixed DOFs. ``ties`` is a sparse
+    ``(ndof, ndof)`` matrix ``W`` of multipoint constraints: every DOF ``s``
+    with a nonzero row follows ``u[s] = W[s, :] @ u`` (e.g. a strip meshed on
+    its own, tied to the elastomer face it sits on); its masters must not be
+    tied themselves; a tied DOF that is also fixed stays fixed.
+    ``dead_load`` is a full-length nodal force vector (N) scaled by
+    ``Loads.traction``. ``symmetric`` selects upper triangular storage for
+    symmetric solvers (PARDISO).
+
+    Internally ``u = T x_u + T_g g`` with ``g`` the prescribed values: ``T``
+    maps the unknowns to all DOFs (identity rows, coupled and tied rows),
+    ``T_g`` carries the prescribed values (and tied rows' fixed masters)."""
 
     def __init__(self, space: HexSpace, regions: list[Region], fixed: np.ndarray, *,
-                 couplings: list[np.ndarray] | None = None,
+                 couplings: list[np.ndarray] | None = None, ties: sp.spmatrix | None = None,
                  dead_load: np.ndarray | None = None, symmetric: bool = True):
         self.space = space
         self.regions = regions
@@ -118,25 +126,7 @@ class Problem:
                                 f"{r.material.name!r} has no dielectric part")
         self.fixed = np.unique(np.asarray(fixed, dtype=np.int64))
         ndof = space.ndof
-        free_mask = np.ones(ndof, dtype=bool)
-        free_mask[self.fixed] = False
-        # coupled groups: every DOF of a group maps to the unknown of its first DOF
-        master_of = np.arange(ndof)
-        for grp in couplings or []:
-            grp = np.unique(np.asarray(grp, dtype=np.int64))
-            if np.any(~free_mask[grp]):
-                raise MeshError("a coupled DOF group contains fixed DOFs; prescribe the whole group instead")
-            if np.any(master_of[grp] != grp):
-                raise MeshError("coupled DOF groups overlap")
-            master_of[grp] = grp[0]
-        independent = free_mask & (master_of == np.arange(ndof))
-        self.free = np.nonzero(independent)[0]          # DOFs carrying an unknown of their own
-        self.n_u = len(self.free)
-        self._map = -np.ones(ndof, dtype=np.int64)       # DOF -> unknown (-1: fixed)
-        self._map[self.free] = np.arange(self.n_u)
-        slaves = free_mask & ~independent
-        self._map[slaves] = self._map[master_of[slaves]]
-        self._mapped = np.nonzero(self._map >= 0)[0]
+        self._build_dof_maps(ndof, couplings, ties)
         npe = pressure_dofs_per_element(space)
         self.p_offset: dict[str, int] = {}
         off = self.n_u
@@ -162,10 +152,9 @@ class Problem:
                 vol = space.w[k.elems].sum(axis=1)
                 o = self.p_offset[r.name]
                 self._weights[o: o + len(k.elems) * npe] = np.repeat(kref / np.cbrt(vol), npe)
-        # sparsity of the linear system: [u dofs (ndof) | global p] -> [u_free | p_global]
-        reduce = -np.ones(ndof + self.n_p, dtype=np.int64)
-        reduce[:ndof] = self._map
-        reduce[ndof:] = self.n_u + np.arange(self.n_p)
+        # the linear system's unknowns from [u dofs (ndof) | global p]: T and the identity
+        reduce = sp.block_diag([self._T, sp.identity(self.n_p, format="csr")], format="csr") \
+            if self.n_p else self._T
         blocks = []
         for r, k in zip(regions, self.kernels):
             blocks.append(k.local_index())
@@ -182,13 +171,58 @@ class Problem:
         #: residual (n,) N, matrix (n_sys x n_sys) or None)
         self.extra_terms: list[Callable] = []
 
+    def _build_dof_maps(self, ndof: int, couplings, ties) -> None:
+        """``self.free`` (DOFs with an unknown of their own), ``n_u``, and the
+        maps ``_T`` (ndof x n_u) and ``_Tg`` (ndof x n_fixed)."""
+        free_mask = np.ones(ndof, dtype=bool)
+        free_mask[self.fixed] = False
+        rows, cols, vals = [], [], []       # W: DOF -> master DOFs
+        for grp in couplings or []:
+            grp = np.unique(np.asarray(grp, dtype=np.int64))
+            if np.any(~free_mask[grp]):
+                raise MeshError("a coupled DOF group contains fixed DOFs; prescribe the whole group instead")
+            rows.append(grp[1:])
+            cols.append(np.full(len(grp) - 1, grp[0]))
+            vals.append(np.ones(len(grp) - 1))
+        W = sp.csr_matrix((np.concatenate(vals) if vals else np.zeros(0),
+                           (np.concatenate(rows) if rows else np.zeros(0, int),
+                            np.concatenate(cols) if cols else np.zeros(0, int))), shape=(ndof, ndof))
+        if ties is not None:
+            W = (W + sp.csr_matrix(ties)).tocsr()
+        W.eliminate_zeros()
+        slave = (np.diff(W.indptr) > 0) & free_mask       # a fixed DOF stays fixed
+        masters = np.unique(W[np.nonzero(slave)[0]].indices)
+        if np.any(slave[masters]):
+            raise MeshError("a tied or coupled DOF is itself the master of another constraint")
+        independent = free_mask & ~slave
+        self.free = np.nonzero(independent)[0]          # DOFs carrying an unknown of their own
+        self.n_u = len(self.free)
+        unknown = -np.ones(ndof, dtype=np.int64)
+        unknown[self.free] = np.arange(self.n_u)
+        fixed_pos = -np.ones(ndof, dtype=np.int64)
+        fixed_pos[self.fixed] = np.arange(len(self.fixed))
+        # T: identity on independent DOFs, W rows on tied DOFs (free masters)
+        Ws = W[np.nonzero(slave)[0]].tocoo()
+        s_rows = np.nonzero(slave)[0][Ws.row]
+        m = Ws.col
+        on_free = unknown[m] >= 0
+        on_fixed = fixed_pos[m] >= 0
+        self._T = sp.csr_matrix((np.concatenate([np.ones(self.n_u), Ws.data[on_free]]),
+                                 (np.concatenate([self.free, s_rows[on_free]]),
+                                  np.concatenate([np.arange(self.n_u), unknown[m[on_free]]]))),
+                                shape=(ndof, self.n_u))
+        self._Tg = sp.csr_matrix((np.concatenate([np.ones(len(self.fixed)), Ws.data[on_fixed]]),
+                                  (np.concatenate([self.fixed, s_rows[on_fixed]]),
+                                   np.concatenate([np.arange(len(self.fixed)), fixed_pos[m[on_fixed]]]))),
+                                 shape=(ndof, len(self.fixed)))
+        self._TT = self._T.T.tocsr()
+
     # ------------------------------------------------------------------
     def expand(self, x: np.ndarray, prescribed: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         """Full displacement vector (m) and all pressure coefficients (Pa) from ``x``."""
-        u = np.zeros(self.space.ndof)
+        u = self._T @ x[: self.n_u]
         if prescribed is not None:
-            u[self.fixed] = prescribed
-        u[self._mapped] = x[: self.n_u][self._map[self._mapped]]
+            u += self._Tg @ np.asarray(prescribed, dtype=float)
         return u, x[self.n_u:]
 
     def compose(self, u: np.ndarray, pressures: np.ndarray) -> np.ndarray:
@@ -198,19 +232,13 @@ class Problem:
         return np.concatenate([u[self.free], pressures])
 
     def reduce_force(self, f: np.ndarray) -> np.ndarray:
-        """Restrict a full nodal vector (N) to the displacement unknowns
-        (coupled DOFs summed), shape (n_u,) or (n_u, m)."""
-        idx = self._map[self._mapped]
-        if f.ndim == 1:
-            return np.bincount(idx, weights=f[self._mapped], minlength=self.n_u)
-        return np.stack([np.bincount(idx, weights=f[self._mapped, j], minlength=self.n_u)
-                         for j in range(f.shape[1])], axis=1)
+        """``T^T f``: a full nodal vector (N) on the displacement unknowns
+        (coupled and tied DOFs distributed to their masters), shape (n_u,) or (n_u, m)."""
+        return self._TT @ f
 
     def expand_increment(self, du: np.ndarray) -> np.ndarray:
-        """Full nodal increment (zero on fixed DOFs) from unknown increments."""
-        out = np.zeros((self.space.ndof,) + du.shape[1:])
-        out[self._mapped] = du[self._map[self._mapped]]
-        return out
+        """``T du``: full nodal increment (zero on fixed DOFs) from unknown increments."""
+        return self._T @ du
 
     def displacement_part(self, x: np.ndarray) -> np.ndarray:
         """The free displacement components of a state-like vector (m)."""

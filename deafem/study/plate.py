@@ -10,7 +10,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from ..config.base import StrictModel
+from ..config.base import Length, StrictModel
 from ..config.fe import ElastomerConfig, SolverConfig, TapeConfig
 from ..errors import ConfigError, MeshError
 from ..fem.problem import Problem, Region
@@ -27,11 +27,23 @@ class PlateMaterials(StrictModel):
 
 class PlateSource(StrictModel):
     """Either a geometry to mesh (``[geometry]``) or a tagged mesh file
-    (``mesh_file``, .vtu or .msh, regions named active/cover/border/stiffener_k)."""
+    (``mesh_file``, .vtu or .msh, regions named active/cover/border/stiffener_k).
+
+    ``tie``: ``"shared_nodes"`` (conforming strips) or ``"surface"`` (strips
+    meshed on their own grid of ``strip_element_size``, tied to the elastomer
+    face by multipoint constraints, like an ABAQUS surface tie)."""
 
     geometry: PlateGeometry = Field(default_factory=PlateGeometry)
     mesh_file: str | None = None
     mesh_scale: float = Field(1.0, gt=0, description="factor from file units to m")
+    tie: Literal["shared_nodes", "surface"] = "shared_nodes"
+    strip_element_size: Length | None = Field(None, gt=0, description="in-plane size of independently meshed strips (m)")
+
+    @model_validator(mode="after")
+    def _check_tie(self):
+        if self.tie == "surface" and self.mesh_file is not None:
+            raise ValueError("tie = 'surface' remeshes the strips of a [geometry]; a mesh_file carries its own ties")
+        return self
 
     @model_validator(mode="after")
     def _check_file(self):
@@ -44,7 +56,28 @@ def build_plate(source: PlateSource) -> PlateMesh:
     """The tagged plate mesh of a study."""
     if source.mesh_file is not None:
         return read_plate_mesh(source.mesh_file, scale=source.mesh_scale)
+    if source.tie == "surface":
+        from ..mesh.independent_strip import plate_with_independent_strips
+
+        h = source.strip_element_size or 0.7 * source.geometry.element_size
+        return plate_with_independent_strips(source.geometry, h)[0]
     return build_layered_plate(source.geometry)
+
+
+def strip_tie(plate: PlateMesh, space: HexSpace):
+    """The multipoint-constraint matrix tying independently meshed strips to
+    the elastomer face below them (``None`` for conforming meshes)."""
+    if plate.source != "independent_strips":
+        return None
+    from ..fem.tie import surface_tie
+
+    el = plate.regions["elastomer"]
+    top_z = plate.mesh.p[2, plate.mesh.t[:, el]].max(axis=0)
+    z_if = float(top_z.max())
+    masters = el[np.abs(top_z - z_if) <= 1e-9 * z_if]
+    strip_nodes = np.unique(space.basis.element_dofs[:, plate.regions["stiffener"]].ravel())
+    slaves = strip_nodes[np.abs(space.node_coords[2, strip_nodes] - z_if) <= 1e-9 * z_if]
+    return surface_tie(space, slaves, masters)
 
 
 class PlateSupports(StrictModel):
@@ -90,7 +123,8 @@ def plate_problem(plate: PlateMesh, materials: PlateMaterials, solver: SolverCon
         if "side" not in plate.boundaries:
             raise MeshError("lateral rollers need a 'side' boundary")
         fixed.append(space.dofs_of(space.facet_nodes(plate.boundaries["side"]), [1]))
-    problem = Problem(space, regions, np.unique(np.concatenate(fixed)), symmetric=symmetric)
+    problem = Problem(space, regions, np.unique(np.concatenate(fixed)), ties=strip_tie(plate, space),
+                      symmetric=symmetric)
     return space, regions, problem
 
 

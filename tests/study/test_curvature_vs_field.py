@@ -86,3 +86,19 @@ def test_half_model_equals_full_model_and_outputs(tmp_path):
     assert np.abs(m.point_data["displacement_m"][:, 2]).max() > 0
     for png in ("curvature_vs_field.png", "energy_vs_field.png", "tip_deflection_vs_field.png"):
         assert (out / "plots" / png).stat().st_size > 1000
+
+
+def test_surface_tie_matches_shared_nodes(tmp_path):
+    """A strip meshed on its own (non-matching) grid and tied to the elastomer
+    face by multipoint constraints bends the plate like the conforming strip."""
+    base = {"plate": {"geometry": {"length": "12 mm", "width": "8 mm", "active_length": "10 mm",
+                                   "active_width": "6 mm", "cells": 1, "element_size": "1 mm",
+                                   "edge_element_size": "0.5 mm", "stiffeners": {"count": 1, "width": "2 mm"}}},
+            "field": {"to": "8 kV/mm", "steps": 2}, "output": {"vtu": False, "plots": False, "surface": "none"}}
+    _, s_shared, shared = run(tmp_path, "shared", base)
+    tied = json.loads(json.dumps(base))
+    tied["plate"].update({"tie": "surface", "strip_element_size": "0.7 mm"})
+    _, s_tied, surf = run(tmp_path, "tied", tied)
+    assert s_tied["dofs"] != s_shared["dofs"]                     # a different strip mesh
+    k0, k1 = float(shared[-1]["curvature_per_m"]), float(surf[-1]["curvature_per_m"])
+    assert abs(k1 / k0 - 1) < 5e-3                                  # measured -0.26 %
