@@ -205,7 +205,9 @@ def centreline_measures(reference, displacement) -> CentrelineMeasures:
     s_circle = float(circle_arc_length(d[0], d[2]))
     s_line = float(polyline_length(cur))
     fit_all = centreline_fit_curvature(ref, cur, "whole")
-    fit_mid = centreline_fit_curvature(ref, cur, "middle_half") if len(ref) >= 5 else fit_all
+    x = ref[:, 0]
+    in_mid = np.count_nonzero(_portion_mask(x, "middle_half"))
+    fit_mid = centreline_fit_curvature(ref, cur, "middle_half") if in_mid >= 3 else fit_all
     return CentrelineMeasures(
         curvature=kappa, angle=float(subtended_angle(d[0], d[2])), arc_length=s_circle,
         line_length=s_line, arc_length_mismatch=(s_circle - s_line) / s_line,

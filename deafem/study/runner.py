@@ -41,6 +41,7 @@ log = logging.getLogger(__name__)
 KINDS: dict[str, str] = {
     "homogeneous": "deafem.study.homogeneous",
     "curvature_vs_field": "deafem.study.curvature_vs_field",
+    "mesh_convergence": "deafem.study.mesh_convergence",
     "control": "deafem.study.control",
 }
 

@@ -1,0 +1,43 @@
+"""Mesh-convergence study: Richardson analysis and an end-to-end tiny run."""
+
+import json
+
+import pytest
+
+from deafem.errors import ConfigError
+from deafem.study import load_study, run_study
+from deafem.study.mesh_convergence import richardson
+
+
+def test_richardson_recovers_order_and_limit():
+    f = lambda h: 3.0 + 0.7 * h**2
+    r = richardson([f(2.0), f(1.0), f(0.5)], 2.0)
+    assert r["order"] == pytest.approx(2.0, rel=1e-12)
+    assert r["extrapolated"] == pytest.approx(3.0, rel=1e-12)
+    assert r["relative_errors"][1] == pytest.approx(0.7 / 3.0, rel=1e-12)
+    assert richardson([1.0, 2.0, 1.5], 2.0)["order"] is None
+
+
+TINY = {"plate": {"geometry": {"length": "12 mm", "width": "8 mm", "active_length": "10 mm",
+                               "active_width": "6 mm", "cells": 1, "element_size": "2 mm",
+                               "edge_element_size": "1 mm", "stiffeners": {"count": 1, "width": "2 mm"}}},
+        "field": {"to": "6 kV/mm", "steps": 1}, "solver": {"max_step": 1.0},
+        "output": {"vtu": False, "plots": False, "surface": "none"}}
+
+
+def test_bad_inner_study_is_rejected():
+    with pytest.raises(ConfigError, match="factors"):
+        load_study({"kind": "mesh_convergence", "study": TINY, "factors": [1.0, 2.0, 0.5]})
+    with pytest.raises(ConfigError, match="feild"):
+        load_study({"kind": "mesh_convergence", "study": {**TINY, "feild": 1}})
+
+
+def test_tiny_convergence_run(tmp_path):
+    out = run_study({"kind": "mesh_convergence", "name": "conv", "study": TINY, "factors": [2.0, 1.0, 0.5]},
+                    tmp_path / "conv", progress=False)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["stop_reason"] == "all levels run"
+    assert len(s["values"]) == 3 and all(v > 0 for v in s["values"])
+    assert (out / "levels" / "2" / "data.csv").exists() and (out / "plots" / "convergence.png").exists()
+    # the summary's analysis is the Richardson estimate of the three values
+    assert s["richardson"] == pytest.approx(richardson(s["values"], 2.0))
