@@ -40,4 +40,6 @@ def test_tiny_convergence_run(tmp_path):
     assert len(s["values"]) == 3 and all(v > 0 for v in s["values"])
     assert (out / "levels" / "2" / "data.csv").exists() and (out / "plots" / "convergence.png").exists()
     # the summary's analysis is the Richardson estimate of the three values
-    assert s["richardson"] == pytest.approx(richardson(s["values"], 2.0))
+    ref = richardson(s["values"], 2.0)
+    assert s["richardson"]["order"] == pytest.approx(ref["order"])
+    assert s["richardson"]["relative_errors"] == pytest.approx(ref["relative_errors"])
