@@ -89,14 +89,15 @@ class PlateSupports(StrictModel):
 
 
 def plate_problem(plate: PlateMesh, materials: PlateMaterials, solver: SolverConfig, *, symmetric: bool,
-                  channel: str = "field", supports: PlateSupports | None = None
-                  ) -> tuple[HexSpace, list[Region], Problem]:
+                  channel: str = "field", supports: PlateSupports | None = None,
+                  extra_fixed=None) -> tuple[HexSpace, list[Region], Problem]:
     """Space, regions and the problem of a plate clamped on its ``clamp``
     boundary (all components), with ``u_y = 0`` on the ``symmetry`` plane of a
     half model (and on the ``side`` faces with lateral rollers). The ``active``
     region carries the field channel; the tape regions use the displacement
     formulation (their strains stay small and they are compressible), the
-    elastomer the configured one."""
+    elastomer the configured one. ``extra_fixed(space)`` may return more
+    DOFs to constrain (e.g. the tied far edge of the force-stroke protocol)."""
     space = HexSpace(plate.mesh, solver.element)
     el = materials.elastomer.material("VHB")
     tp = materials.tape.material("tape")
@@ -123,6 +124,8 @@ def plate_problem(plate: PlateMesh, materials: PlateMaterials, solver: SolverCon
         if "side" not in plate.boundaries:
             raise MeshError("lateral rollers need a 'side' boundary")
         fixed.append(space.dofs_of(space.facet_nodes(plate.boundaries["side"]), [1]))
+    if extra_fixed is not None:
+        fixed.append(np.asarray(extra_fixed(space), dtype=np.int64))
     problem = Problem(space, regions, np.unique(np.concatenate(fixed)), ties=strip_tie(plate, space),
                       symmetric=symmetric)
     return space, regions, problem

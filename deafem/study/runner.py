@@ -42,6 +42,7 @@ KINDS: dict[str, str] = {
     "homogeneous": "deafem.study.homogeneous",
     "curvature_vs_field": "deafem.study.curvature_vs_field",
     "mesh_convergence": "deafem.study.mesh_convergence",
+    "force_stroke": "deafem.study.force_stroke",
     "control": "deafem.study.control",
 }
 
