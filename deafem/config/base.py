@@ -61,20 +61,22 @@ def _allowed_keys(model: type[BaseModel], loc: tuple) -> list[str] | None:
         if not fields or part not in fields:
             return None
         ann = fields[part].annotation
-        cur = _first_model(ann)
+        cur = model_in(ann)
         if cur is None:
             return None
     fields = getattr(cur, "model_fields", None)
     return sorted(fields) if fields else None
 
 
-def _first_model(ann: Any):
+def model_in(ann: Any) -> type[BaseModel] | None:
+    """The pydantic model class inside a type annotation (``Foo``,
+    ``Foo | None``, ``list[Foo]``), if any."""
     import typing
 
     if isinstance(ann, type) and issubclass(ann, BaseModel):
         return ann
     for arg in typing.get_args(ann):
-        m = _first_model(arg)
+        m = model_in(arg)
         if m is not None:
             return m
     return None

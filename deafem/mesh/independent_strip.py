@@ -38,7 +38,6 @@ def plate_with_independent_strips(geometry, strip_element_size: float) -> tuple[
         regions[name] = old_to_new[conf.regions[name]]
     n_el = len(el)
     z_if = float(m.p[2, m.t[:, el]].max())
-    layer = [l for l in conf.layers if l.kind == "stiffener"][-1]
     for name in stiff:
         sel = conf.regions[name]
         P = m.p[:, m.t[:, sel]]

@@ -467,7 +467,6 @@ class Continuation:
 
     def _arclength(self, state: State, prev: State | None, dlam_hint: float | None) -> Iterator[State]:
         opt = self.opt
-        prob = self.problem
         if self._unit is None:
             v0 = self._tangent_direction(state)
             self._unit = float(np.linalg.norm(self._u(v0))) or 1.0

@@ -16,15 +16,14 @@ displacement and in-plane Green-Lagrange strains, the deformed top surface
 from __future__ import annotations
 
 import logging
-import math
 from typing import Literal
 
 import numpy as np
 from pydantic import Field
 
 from ..analytic import BilayerParams, curvature_eq2, curvature_eq11, plot_fe_vs_analytic
-from ..config.base import StrictModel
-from ..config.fe import FieldRamp, OutputConfig, SolverConfig
+
+from ..config.fe import FieldRamp, OutputConfig
 from ..fem.problem import Loads
 from ..measure.curvature import plate_centreline_measures
 from ..measure.strain import in_plane_strain_data
@@ -35,7 +34,7 @@ from ..solve.continuation import Continuation, LoadPath
 from .fe_common import (StepProgress, add_stabilization, continuation_options, equal_field_checkpoints,
                         make_linear_solver, newton_statistics, region_ids, storage_is_upper, vertex_point_data,
                         write_modes)
-from .plate import PlateMaterials, PlateSource, PlateSupports, build_plate, check_solver, plate_problem
+from .plate import PlateStudy, build_plate, check_solver, plate_problem
 
 log = logging.getLogger(__name__)
 
@@ -47,17 +46,11 @@ class PlateOutput(OutputConfig):
     surface: Literal["stl", "ply", "none"] = "stl"
 
 
-class Config(StrictModel):
+class Config(PlateStudy):
     """A ``curvature_vs_field`` study."""
 
     kind: Literal["curvature_vs_field"]
-    name: str | None = None
-    description: str = ""
-    plate: PlateSource = Field(default_factory=PlateSource)
-    materials: PlateMaterials = Field(default_factory=PlateMaterials)
-    supports: PlateSupports = Field(default_factory=PlateSupports)
     field: FieldRamp
-    solver: SolverConfig = Field(default_factory=SolverConfig)
     output: PlateOutput = Field(default_factory=PlateOutput)
 
 

@@ -33,14 +33,14 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from ..config.base import ElectricField, Length, StrictModel
-from ..config.fe import OutputConfig, SolverConfig
+from ..config.fe import OutputConfig
 from ..fem.problem import Loads
 from ..results.run_folder import RunFolder
 from ..solve.continuation import Continuation, LoadPath
 from ..solve.newton import NewtonOptions, newton
 from .fe_common import (StepProgress, add_stabilization, continuation_options, equal_field_checkpoints,
-                        make_linear_solver, newton_statistics, storage_is_upper)
-from .plate import PlateMaterials, PlateSource, PlateSupports, build_plate, check_solver, plate_problem
+                        make_linear_solver, storage_is_upper)
+from .plate import PlateStudy, build_plate, check_solver, plate_problem
 
 log = logging.getLogger(__name__)
 
@@ -57,15 +57,10 @@ class Stroke(StrictModel):
     negative: Length | None = Field(None, gt=0)
 
 
-class Config(StrictModel):
+class Config(PlateStudy):
     """A ``force_stroke`` study."""
 
     kind: Literal["force_stroke"]
-    name: str | None = None
-    description: str = ""
-    plate: PlateSource = Field(default_factory=PlateSource)
-    materials: PlateMaterials = Field(default_factory=PlateMaterials)
-    supports: PlateSupports = Field(default_factory=PlateSupports)
     fields: list[ElectricField]
     field_steps: int = Field(8, ge=1, le=1000)
     stroke: Stroke
@@ -73,7 +68,6 @@ class Config(StrictModel):
     #: the laminate mid-thickness (default), or every node of the edge face as
     #: physics.md 7.2 words it (see the module docstring for why that distorts)
     edge_tie: Literal["face", "midline"] = "midline"
-    solver: SolverConfig = Field(default_factory=SolverConfig)
     output: OutputConfig = Field(default_factory=OutputConfig)
 
     @field_validator("fields")

@@ -88,6 +88,19 @@ class PlateSupports(StrictModel):
     lateral: Literal["free", "rollers"] = "free"
 
 
+class PlateStudy(StrictModel):
+    """Fields every plate study kind has: the plate, its materials and
+    supports, solver and output settings (the kinds add ``kind``, loads and
+    their own output switches)."""
+
+    name: str | None = None
+    description: str = ""
+    plate: PlateSource = Field(default_factory=PlateSource)
+    materials: PlateMaterials = Field(default_factory=PlateMaterials)
+    supports: PlateSupports = Field(default_factory=PlateSupports)
+    solver: SolverConfig = Field(default_factory=SolverConfig)
+
+
 def plate_problem(plate: PlateMesh, materials: PlateMaterials, solver: SolverConfig, *, symmetric: bool,
                   channel: str = "field", supports: PlateSupports | None = None,
                   extra_fixed=None) -> tuple[HexSpace, list[Region], Problem]:

@@ -23,7 +23,7 @@ from typing import Any
 
 from pydantic import BaseModel, BeforeValidator
 
-from ..config.base import StrictModel, load_toml, validate_model
+from ..config.base import StrictModel, load_toml, model_in, validate_model
 from ..errors import ConfigError, UnitError
 from ..study.runner import config_hash, kind_module, load_study, resolved_dict
 from ..units import DIMENSIONS, SI_SYMBOL, parse_unit
@@ -87,16 +87,6 @@ def point_hash(resolved: dict) -> str:
 
 
 # -- walking the config models ---------------------------------------------------------
-def _model_in(ann: Any) -> type[BaseModel] | None:
-    """The pydantic model class inside an annotation (``Foo``, ``Foo | None``), if any."""
-    if isinstance(ann, type) and issubclass(ann, BaseModel):
-        return ann
-    for arg in typing.get_args(ann):
-        m = _model_in(arg)
-        if m is not None:
-            return m
-    return None
-
 
 def _is_mapping(ann: Any) -> bool:
     if typing.get_origin(ann) is dict or ann is dict:
@@ -135,7 +125,7 @@ def check_key(model: type[BaseModel], key: str, kind: str) -> None:
                 raise ConfigError(f"grid key {key!r}: {here} has no item {part}") from None
             if not is_seq:
                 raise ConfigError(f"grid key {key!r}: {here} is a single value, not a table; sweep {here} itself")
-            cur = _model_in(ann)
+            cur = model_in(ann)
             continue
         fields = cur.model_fields
         if part not in fields:
@@ -144,7 +134,7 @@ def check_key(model: type[BaseModel], key: str, kind: str) -> None:
         ann = fields[part].annotation
         if i == len(parts) - 1:
             return
-        sub = _model_in(ann)
+        sub = model_in(ann)
         if sub is not None:
             cur = sub
         elif _is_mapping(ann):
@@ -198,8 +188,8 @@ def field_quantity_kind(cfg: BaseModel, key: str) -> str | None:
             hook = getattr(obj, f"{part}_model", None) if obj is not None else None
             if isinstance(val, BaseModel):
                 obj, cls = val, type(val)
-            elif _model_in(ann) is not None:
-                obj, cls = None, _model_in(ann)
+            elif model_in(ann) is not None:
+                obj, cls = None, model_in(ann)
             elif isinstance(val, dict) and callable(hook):
                 obj = hook()
                 cls = type(obj) if isinstance(obj, BaseModel) else None
@@ -212,7 +202,7 @@ def field_quantity_kind(cfg: BaseModel, key: str) -> str | None:
                 return None
             if not is_seq:
                 return None
-            meta, obj, cls = None, None, _model_in(ann)
+            meta, obj, cls = None, None, model_in(ann)
         else:
             return None
     return _quantity_kind(meta) or _annotation_kind(ann)
