@@ -1,0 +1,69 @@
+"""The reference plate of the FE core with the field over the whole soft
+area (issue 3): its first critical field and mode are found, and the plate
+reaches 20 MV/m both with a geometric imperfection in that mode and with
+viscous stabilization, the two final tip deflections within 2 %. Long."""
+
+import numpy as np
+import pytest
+
+from deafem.fem.problem import Loads, Problem, Region
+from deafem.fem.space import HexSpace
+from deafem.materials import Material, NeoHookean, elastomer
+from deafem.mesh import reference_benchmark_plate
+from deafem.solve.continuation import Continuation, ContinuationOptions, LoadPath
+from deafem.solve.imperfection import imperfect_mesh, mode_displacement
+from deafem.solve.linear import make_solver, pardiso_available
+from deafem.solve.newton import NewtonOptions
+from deafem.solve.stabilization import ViscousStabilization
+
+pytestmark = [pytest.mark.slow, pytest.mark.skipif(not pardiso_available(), reason="needs PARDISO")]
+E_MAX = 20e6
+
+
+def plate_problem(mesh=None):
+    plate = reference_benchmark_plate()
+    space = HexSpace(mesh if mesh is not None else plate.mesh, "hex20")
+    soft = np.concatenate([plate.regions["active"], plate.regions["cover"]])
+    regions = [Region("stiffener", plate.regions["stiffener_0"], Material(NeoHookean(1e9, 2e9)), "displacement"),
+               Region("soft", soft, elastomer(3e4, 1000), "displacement", channel="field")]
+    clamp = space.facet_nodes(plate.boundaries["clamp"])
+    tip = np.intersect1d(space.nodes_where(lambda x, y, z: np.abs(x - 25e-3) < 1e-9), space.vertex_nodes)
+    return space, Problem(space, regions, space.dofs_of(clamp), symmetric=True), tip
+
+
+def run(problem, **opt):
+    path = LoadPath(Loads(s={"field": 0.0}), Loads(s={"field": E_MAX**2}))
+    opts = ContinuationOptions(method="load", checkpoints=[((k + 1) / 20) ** 2 for k in range(20)],
+                               initial_step=1 / 400, max_step=0.05, newton=NewtonOptions(rtol=1e-8), **opt)
+    cont = Continuation(problem, path, make_solver("pardiso"), opts)
+    return cont, list(cont.run())
+
+
+def tip_uz(problem, tip, state):
+    u, _ = problem.expand(state.x, None)
+    return float(u.reshape(-1, 3)[tip, 2].mean())
+
+
+def test_full_field_plate_passes_its_bifurcation():
+    space, perfect, tip = plate_problem()
+    cont, states = run(perfect, bifurcation="stop")
+    bif = [c for c in cont.critical_points if c.kind == "bifurcation"]
+    assert bif, cont.stop_reason
+    field_c = np.sqrt(bif[0].lam) * E_MAX
+    print(f"first bifurcation at {field_c / 1e6:.4f} MV/m, load cosine {bif[0].load_cosine:.2e}")
+    # geometric imperfection: 1 % of the plate thickness in the critical mode
+    mesh = imperfect_mesh(space, mode_displacement(perfect, bif[0].mode), 0.01 * 0.4e-3)
+    _, imperfect, tip_i = plate_problem(mesh)
+    c1, s1 = run(imperfect, bifurcation="primary")
+    assert c1.stop_reason.startswith("target reached"), c1.stop_reason
+    # viscous stabilization on the perfect plate
+    _, damped, tip_d = plate_problem()
+    stab = ViscousStabilization(damped, fraction=2e-4)
+    damped.extra_terms.append(stab)
+    c2, s2 = run(damped, bifurcation="primary")
+    assert c2.stop_reason.startswith("target reached"), c2.stop_reason
+    d1, d2 = tip_uz(imperfect, tip_i, s1[-1]), tip_uz(damped, tip_d, s2[-1])
+    print(f"tip deflection: imperfection {d1 * 1e3:.5f} mm, stabilization {d2 * 1e3:.5f} mm, "
+          f"dissipated fraction {stab.last_fraction:.2e}")
+    assert abs(d1 / d2 - 1) < 0.02
+    assert stab.last_fraction < stab.warn_fraction
