@@ -496,7 +496,7 @@ class Continuation:
             elif tl < 0:
                 tx, tl = -tx, -tl
             # final exact step onto the target when the predictor would pass it
-            if tl > 0 and state.lam + dl * tl >= 1.0 and limit_seen_at is None:
+            if tl > 0 and state.lam + dl * tl >= 1.0:
                 lam_t = 1.0
                 r_ref = self.problem.norm((lam_t - state.lam) * self.path.derivative(state.evaluation))
                 x_pred = state.x + (lam_t - state.lam) * v

@@ -33,7 +33,8 @@ def plate_problem(mesh=None):
 
 def run(problem, **opt):
     path = LoadPath(Loads(s={"field": 0.0}), Loads(s={"field": E_MAX**2}))
-    opts = ContinuationOptions(method="load", checkpoints=[((k + 1) / 20) ** 2 for k in range(20)],
+    opt.setdefault("method", "load")
+    opts = ContinuationOptions(checkpoints=[((k + 1) / 20) ** 2 for k in range(20)],
                                initial_step=1 / 400, max_step=0.05, newton=NewtonOptions(rtol=1e-8), **opt)
     cont = Continuation(problem, path, make_solver("pardiso"), opts)
     return cont, list(cont.run())
@@ -54,7 +55,11 @@ def test_full_field_plate_passes_its_bifurcation():
     # geometric imperfection: 1 % of the plate thickness in the critical mode
     mesh = imperfect_mesh(space, mode_displacement(perfect, bif[0].mode), 0.01 * 0.4e-3)
     _, imperfect, tip_i = plate_problem(mesh)
-    c1, s1 = run(imperfect, bifurcation="primary")
+    # the imperfect plate may pass a limit point (a subcritical bifurcation):
+    # arc-length follows the path until the field reaches the target again
+    c1, s1 = run(imperfect, bifurcation="primary", method="auto", continue_after_limit=400)
+    print(f"imperfect plate: {c1.stop_reason}; limit points at "
+          f"{[round(np.sqrt(lp.lam) * E_MAX / 1e6, 4) for lp in c1.limit_points]} MV/m")
     assert c1.stop_reason.startswith("target reached"), c1.stop_reason
     # viscous stabilization on the perfect plate
     _, damped, tip_d = plate_problem()
