@@ -44,6 +44,7 @@ KINDS: dict[str, str] = {
     "mesh_convergence": "deafem.study.mesh_convergence",
     "force_stroke": "deafem.study.force_stroke",
     "control": "deafem.study.control",
+    "coupled": "deafem.study.coupled",
 }
 
 

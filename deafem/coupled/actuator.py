@@ -1,0 +1,314 @@
+"""Actuation layouts and actuator dynamics: controller command -> fields -> realized input.
+
+A single DEA bends one way only (field >= 0, map output ``a = g(E) >= 0``).
+:class:`Layout` turns a signed plant input into actuator outputs:
+
+* ``"single"``: one DEA, ``Q = a - k delta``; commands of the other sign clip at
+  zero field;
+* ``"bias"``: one DEA at the bias field ``E_b``; the plant's zero is the biased
+  equilibrium (the plant is linear), ``Q = a - g(E_b) - k delta``;
+* ``"pair"``: two DEAs acting in opposite directions (antagonistic pair, e.g.
+  on opposite faces), ``Q = c (a_A - a_B) - 2 k delta``. A positive command
+  drives A above the idle field ``E_0`` (default 0) and holds B at ``E_0``, a
+  negative one the reverse. ``c`` (``pair_factor``) is 1 for two separate
+  force actuators on a common output and 1/2 for two identical laminates
+  bonded back to back (the active moments add, the bending stiffness doubles).
+
+``Q`` is the net quantity in the map's unit (rad, 1/m, N), ``delta`` (m) the
+stroke of actuator A (B sees ``-delta``) and ``k`` the passive stiffness of one
+actuator along the stroke (map unit per m; the slope of the blocking-force
+line for a force map, 0 for kinematic quantities). The plant input is
+``u = gain Q``. With ``compensate_stroke`` the command adds ``k_eff delta`` so
+that the realized force equals the command (the stroke is measured). Targets
+outside ``[0, g(E_max)]`` are clipped to the valid range (or a lower operating
+limit ``max_field``) and flagged; the
+fields follow from the exact inverse of the map.
+
+:class:`ActuatorModel` adds the dynamics: an optional amplifier slew-rate
+limit on the electrode voltage (the applied field follows the commanded one
+with time constant ``amplifier_time_constant`` and ``|dE/dt| <= slew/H_cell``)
+and an optional first-order lag of the active output (``tau a' = g(E) - a``,
+the viscoelastic response of VHB). Its states are the applied fields (with a
+slew limit) and the lagged outputs (with ``tau > 0``). A root-slope plant needs
+``u'`` and ``u''`` of the realized input: they come from the lag states, or,
+with no lag, from the command's derivatives (then a clipped command cannot be
+followed, since the slope rate would jump; that case raises).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import ConfigError
+from .actuator_map import ActuatorMap
+
+LAYOUTS = ("single", "bias", "pair")
+
+
+@dataclass
+class Layout:
+    """How one or two DEAs with the map ``map`` produce a signed plant input; see the module docstring.
+
+    ``gain``: plant input per unit of the net map quantity (sign included);
+    ``bias_field`` (V/m): operating field (``bias``) or idle field (``pair``);
+    ``stiffness``: passive stiffness of one actuator (map unit per m of stroke);
+    ``max_field`` (V/m): an operating limit below the map's valid range (a
+    safety margin to pull-in; None: the valid range)."""
+
+    map: ActuatorMap
+    kind: str = "pair"
+    gain: float = 1.0
+    bias_field: float = 0.0
+    stiffness: float = 0.0
+    compensate_stroke: bool = True
+    pair_factor: float = 1.0
+    max_field: float | None = None
+
+    def __post_init__(self):
+        if self.kind not in LAYOUTS:
+            raise ConfigError(f"layout must be one of {', '.join(LAYOUTS)}, not {self.kind!r}")
+        if self.gain == 0 or not np.isfinite(self.gain):
+            raise ConfigError("layout gain must be finite and nonzero")
+        Emax = self.map.valid_field_max
+        if self.max_field is not None:
+            if not 0.0 < self.max_field:
+                raise ConfigError("max_field must be positive (V/m)")
+            Emax = min(Emax, self.max_field)
+        self.field_max = Emax
+        if not 0.0 <= self.bias_field <= Emax:
+            raise ConfigError(f"bias field {self.bias_field:.6g} V/m outside the valid range [0, {Emax:.6g}] V/m")
+        if self.kind == "bias" and self.bias_field <= 0.0:
+            raise ConfigError("the bias layout needs a positive bias field")
+        if self.kind == "pair" and not self.pair_factor > 0:
+            raise ConfigError("pair_factor must be positive")
+        if self.stiffness < 0:
+            raise ConfigError("actuator stiffness must be >= 0")
+        self.a_max = float(self.map.g(Emax))
+        self.a_rest_value = float(self.map.g(self.bias_field)) if self.bias_field > 0 else 0.0
+
+    @property
+    def n_actuators(self) -> int:
+        """Number of DEAs (1 or 2)."""
+        return 2 if self.kind == "pair" else 1
+
+    @property
+    def k_eff(self) -> float:
+        """Passive stiffness of the layout along the stroke (map unit per m)."""
+        return 2.0 * self.stiffness if self.kind == "pair" else self.stiffness
+
+    @property
+    def signs(self) -> np.ndarray:
+        """``dQ/da_i``: the weight of each actuator output in the net quantity."""
+        return np.array([self.pair_factor, -self.pair_factor]) if self.kind == "pair" else np.array([1.0])
+
+    def rest_outputs(self) -> np.ndarray:
+        """Active outputs ``a_i`` at rest (zero plant input, zero stroke)."""
+        return np.full(self.n_actuators, self.a_rest_value)
+
+    def rest_fields(self) -> np.ndarray:
+        """Fields (V/m) at rest."""
+        return np.full(self.n_actuators, self.bias_field)
+
+    def net(self, a, stroke: float = 0.0) -> float:
+        """Plant input ``u = gain Q`` for actuator outputs ``a`` and stroke ``delta`` (m)."""
+        a = np.asarray(a, dtype=float)
+        if self.kind == "single":
+            Q = a[0]
+        elif self.kind == "bias":
+            Q = a[0] - self.a_rest_value
+        else:
+            Q = self.pair_factor * (a[0] - a[1])
+        return self.gain * (Q - self.k_eff * stroke)
+
+    def allocate(self, u_c: float, stroke: float = 0.0):
+        """Targets for the actuator outputs for the command ``u_c``.
+
+        Returns ``(a_target, clipped, slope)``: the clipped targets, whether any was
+        clipped, and ``d a_target / d u_c`` (zero where clipped; stroke terms excluded)."""
+        Qd = u_c / self.gain
+        A = Qd + (self.k_eff * stroke if self.compensate_stroke else 0.0)
+        amax = self.a_max
+        if self.kind == "single":
+            raw, slope = np.array([A]), np.array([1.0 / self.gain])
+        elif self.kind == "bias":
+            raw, slope = np.array([A + self.a_rest_value]), np.array([1.0 / self.gain])
+        else:
+            D = A / self.pair_factor
+            g0 = self.a_rest_value
+            if D >= 0:
+                raw, slope = np.array([g0 + D, g0]), np.array([1.0 / (self.gain * self.pair_factor), 0.0])
+            else:
+                raw, slope = np.array([g0, g0 - D]), np.array([0.0, -1.0 / (self.gain * self.pair_factor)])
+        tol = 1e-12 * amax
+        low = raw < -tol
+        high = raw > amax + tol
+        a = np.clip(raw, 0.0, amax)
+        clipped = bool(np.any(low | high))
+        slope = np.where(low | high, 0.0, slope)
+        return a, clipped, slope
+
+    def fields(self, a) -> np.ndarray:
+        """Fields (V/m) giving the outputs ``a`` (exact inverse of the map)."""
+        return np.atleast_1d(self.map.g.inverse(np.clip(np.asarray(a, dtype=float), 0.0, self.a_max)))
+
+    def input_range(self, stroke: float = 0.0) -> tuple[float, float]:
+        """Smallest and largest plant input reachable at stroke ``delta`` (compensated layout)."""
+        if self.kind == "single":
+            Q = (0.0, self.a_max)
+        elif self.kind == "bias":
+            Q = (-self.a_rest_value, self.a_max - self.a_rest_value)
+        else:
+            span = self.pair_factor * (self.a_max - self.a_rest_value)
+            Q = (-span, span)
+        lo, hi = (self.gain * Q[0], self.gain * Q[1])
+        if not self.compensate_stroke:
+            shift = -self.gain * self.k_eff * stroke
+            lo, hi = lo + shift, hi + shift
+        return (min(lo, hi), max(lo, hi))
+
+    def describe(self) -> dict:
+        """Layout parameters (JSON-ready, SI)."""
+        return {"kind": self.kind, "n_actuators": self.n_actuators, "gain": self.gain,
+                "bias_field_V_per_m": self.bias_field, "stiffness_per_actuator": self.stiffness,
+                "stiffness_unit": f"{self.map.unit}/m", "compensate_stroke": self.compensate_stroke,
+                "pair_factor": self.pair_factor if self.kind == "pair" else None,
+                "field_max_V_per_m": self.field_max, "max_field_V_per_m": self.max_field,
+                "input_range_at_zero_stroke": list(self.input_range(0.0)), "map": self.map.describe()}
+
+
+@dataclass
+class Evaluation:
+    """One evaluation of the actuator: realized plant input ``u`` (and ``du``,
+    ``ddu`` when asked), state derivative ``dx``, commanded and applied fields
+    (V/m), the targets, and the flags ``clipped`` / ``slewing``."""
+
+    u: float
+    du: float | None
+    ddu: float | None
+    dx: np.ndarray
+    fields_commanded: np.ndarray
+    fields_applied: np.ndarray
+    targets: np.ndarray
+    outputs: np.ndarray
+    clipped: bool
+    slewing: bool
+
+
+@dataclass
+class ActuatorModel:
+    """Layout plus dynamics; see the module docstring.
+
+    ``time_constant`` (s): lag of the active output (0: none); ``slew_rate``
+    (V/s): amplifier slew limit (None: none); ``amplifier_time_constant`` (s):
+    bandwidth of the field's tracking of its command when a slew limit is set."""
+
+    layout: Layout
+    time_constant: float = 0.0
+    slew_rate: float | None = None
+    amplifier_time_constant: float = 1.0e-3
+    counts: dict = field(default_factory=lambda: {"evaluations": 0, "clipped": 0, "slewing": 0})
+
+    def __post_init__(self):
+        if self.time_constant < 0:
+            raise ConfigError("actuator time constant must be >= 0")
+        if self.slew_rate is not None and not (self.slew_rate > 0 and self.amplifier_time_constant > 0):
+            raise ConfigError("slew rate and amplifier time constant must be positive")
+        n = self.layout.n_actuators
+        self.has_slew = self.slew_rate is not None
+        self.has_lag = self.time_constant > 0
+        self.n_states = (n if self.has_slew else 0) + (n if self.has_lag else 0)
+        self.field_rate = None if not self.has_slew else self.slew_rate / self.layout.map.cell_gap
+
+    def reset_counts(self):
+        """Zero the evaluation counters."""
+        for k in self.counts:
+            self.counts[k] = 0
+
+    def initial_state(self) -> np.ndarray:
+        """States at rest: applied fields (slew) then lagged outputs (lag)."""
+        parts = []
+        if self.has_slew:
+            parts.append(self.layout.rest_fields())
+        if self.has_lag:
+            parts.append(self.layout.rest_outputs())
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+    def evaluate(self, x, u_c: float, du_c: float | None = None, ddu_c: float | None = None,
+                 stroke: float = 0.0, derivatives: bool = False, count: bool = True) -> Evaluation:
+        """Realized input for the command ``u_c`` (``du_c``, ``ddu_c``: its time derivatives,
+        needed with ``derivatives`` and no lag) at stroke ``delta`` (m) and actuator state ``x``."""
+        lay, n = self.layout, self.layout.n_actuators
+        x = np.asarray(x, dtype=float)
+        a_t, clipped, slope = lay.allocate(u_c, stroke)
+        E_cmd = lay.fields(a_t)
+        dx = []
+        slewing = False
+        if self.has_slew:
+            E_app = x[:n]
+            rate = (E_cmd - E_app) / self.amplifier_time_constant
+            slewing = bool(np.any(np.abs(rate) > self.field_rate))
+            dE = np.clip(rate, -self.field_rate, self.field_rate)
+            E_app_c = np.clip(E_app, 0.0, lay.field_max)
+            a_qs = np.asarray(lay.map.g(E_app_c), dtype=float)
+            da_qs = np.asarray(lay.map.g.derivative(E_app_c), dtype=float) * dE if derivatives else None
+            dx.append(dE)
+        else:
+            E_app = E_cmd
+            a_qs = a_t
+            da_qs = None
+            if derivatives:
+                if du_c is None:
+                    raise ValueError("derivatives of the realized input need du_c")
+                da_qs = slope * du_c
+        if self.has_lag:
+            z = x[-n:]
+            dz = (a_qs - z) / self.time_constant
+            a, da = z, dz
+            dda = (da_qs - dz) / self.time_constant if derivatives else None
+            dx.append(dz)
+        else:
+            a, da = a_qs, da_qs
+            if derivatives:
+                if self.has_slew:
+                    raise ConfigError("a root-slope input with a slew-rate limit needs time_constant > 0")
+                if clipped:
+                    raise ConfigError("the realized root slope cannot follow a clipped command without actuator "
+                                      "dynamics (its rate would jump); set a time_constant > 0")
+                if ddu_c is None:
+                    raise ValueError("derivatives of the realized input need ddu_c")
+                dda = slope * ddu_c
+        if derivatives and lay.stiffness != 0:
+            raise ConfigError("input derivatives are only available for kinematic layouts (stiffness 0)")
+        u = lay.net(a, stroke)
+        du = lay.gain * float(lay.signs @ da) if derivatives else None
+        ddu = lay.gain * float(lay.signs @ dda) if derivatives else None
+        if count:
+            self.counts["evaluations"] += 1
+            self.counts["clipped"] += int(clipped)
+            self.counts["slewing"] += int(slewing)
+        return Evaluation(u, du, ddu, np.concatenate(dx) if dx else np.zeros(0), E_cmd, np.asarray(E_app, float),
+                          a_t, np.asarray(a, float), clipped, slewing)
+
+    def describe(self) -> dict:
+        """Dynamics and layout (JSON-ready, SI)."""
+        return {"time_constant_s": self.time_constant, "slew_rate_V_per_s": self.slew_rate,
+                "amplifier_time_constant_s": self.amplifier_time_constant if self.has_slew else None,
+                "field_rate_limit_V_per_m_per_s": self.field_rate, "layout": self.layout.describe()}
+
+
+def saturation_statistics(t, flag) -> dict:
+    """Time (s) and fraction of the record with ``flag`` set, number of episodes, first onset (s).
+
+    Each output sample holds until the next one (the last for one mean step)."""
+    t = np.asarray(t, dtype=float)
+    flag = np.asarray(flag, dtype=bool)
+    if t.size == 0:
+        return {"time_s": 0.0, "fraction": 0.0, "episodes": 0, "first_onset_s": None}
+    dt = np.diff(t)
+    w = np.concatenate([dt, [dt.mean() if dt.size else 0.0]])
+    total = float(w.sum()) or 1.0
+    onsets = np.flatnonzero(flag & ~np.concatenate([[False], flag[:-1]]))
+    return {"time_s": float(w[flag].sum()), "fraction": float(w[flag].sum() / total),
+            "episodes": int(onsets.size), "first_onset_s": float(t[onsets[0]]) if onsets.size else None}

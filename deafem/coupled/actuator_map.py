@@ -1,0 +1,453 @@
+"""Actuator maps: nominal field -> boundary quantity, built from FE run folders.
+
+A :class:`MonotoneMap` is a monotone cubic (PCHIP) interpolant ``q = g(E)`` of
+FE data on ``0 <= E <= E_valid`` with its exact inverse ``E = g^{-1}(q)``
+(a safeguarded Newton iteration on the cubic piece that brackets ``q``; the
+round trip ``g^{-1}(g(E)) = E`` holds to about 1e-14 E_valid). The valid range
+ends at the last converged FE state before the data stop being usable: the
+field or the quantity stops increasing (a limit point passed by arc-length
+continuation, a saturating curve) or the tangent has negative eigenvalues
+(loss of stability). An :class:`ActuatorMap` adds what the loop needs to
+report: the quantity and its unit, the FE run it came from, the critical
+fields the FE run reported (first instability, limit points, bifurcations),
+the homogeneous pull-in estimate of the laminate (physics.md 5.1) and the
+cell gap for field -> voltage (``V = E0 H_cell``, ``H_cell`` two VHB tapes).
+
+Quantities (SI):
+
+* ``angle`` (rad): end rotation of the plate, the ``angle_rad`` column of a
+  ``curvature_vs_field`` run -- a root-slope input;
+* ``curvature`` / ``curvature_fit`` (1/m): the partial-circle or fitted curvature;
+* ``free_stroke`` (m): the free tip deflection ``tip_uz_m`` (the free stroke of
+  the force-stroke protocol, force_stroke.py);
+* ``blocking_force`` (N): the blocking-force line ``F_b(E) = k s_free(E)``
+  with the line slope ``k = F_b/s_free`` (N/m) from a ``force_stroke`` run, a
+  given value or the bilayer estimate ``3 D / L^3`` (analytic/force_stroke.py);
+  the force at stroke ``delta`` is then ``F_b(E) - k delta``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
+
+from .. import EPS0
+from ..errors import ConfigError
+
+#: quantity -> (data.csv column, unit)
+CURVATURE_COLUMNS = {
+    "angle": ("angle_rad", "rad"),
+    "curvature": ("curvature_per_m", "1/m"),
+    "curvature_fit": ("curvature_fit_per_m", "1/m"),
+    "free_stroke": ("tip_uz_m", "m"),
+}
+
+
+class MonotoneMap:
+    """Strictly increasing ``q = g(E)`` on ``[E[0], E[-1]]`` through the points, with its
+    exact inverse. ``E`` in V/m, ``q`` in the quantity's unit; the points must be
+    strictly increasing in both.
+
+    The interpolant is a monotone cubic Hermite spline (Fritsch-Carlson/PCHIP slopes)
+    in the abscissa ``x = E`` (``abscissa = "field"``) or ``x = E^2``
+    (``"field_squared"``, the default for FE data: the electrostatic load is
+    affine in ``E^2``, so ``q(x)`` is nearly linear at small fields and ``g'(0) = 0``
+    comes out exactly). An end slope that PCHIP sets to zero (a flattening curve)
+    is replaced by half the end secant, which keeps the spline monotone
+    (0 <= slope <= 3 secant) and strictly increasing, so the inverse stays well
+    conditioned up to the end of the range."""
+
+    def __init__(self, E, q, abscissa: str = "field"):
+        E = np.asarray(E, dtype=float)
+        q = np.asarray(q, dtype=float)
+        if abscissa not in ("field", "field_squared"):
+            raise ValueError("abscissa must be 'field' or 'field_squared'")
+        if E.ndim != 1 or E.shape != q.shape or E.size < 2:
+            raise ValueError("a monotone map needs two or more (field, quantity) points")
+        if np.any(np.diff(E) <= 0) or np.any(np.diff(q) <= 0):
+            raise ValueError("the map points must be strictly increasing in field and quantity")
+        if abscissa == "field_squared" and E[0] < 0:
+            raise ValueError("abscissa 'field_squared' needs non-negative fields")
+        self.E, self.q, self.abscissa = E, q, abscissa
+        x = E**2 if abscissa == "field_squared" else E
+        d = PchipInterpolator(x, q).derivative()(x)
+        secant = np.diff(q) / np.diff(x)
+        for i, j in ((0, 0), (-1, -1)):
+            if not d[i] > 0:
+                d[i] = 0.5 * secant[j]
+        self.x = x
+        self._p = CubicHermiteSpline(x, q, d, extrapolate=False)
+        self._dp = self._p.derivative()
+        self._c = self._p.c          # (4, n-1): q = sum c[m] (x - x_i)^(3 - m)
+
+    def _to_x(self, E):
+        return E**2 if self.abscissa == "field_squared" else E
+
+    @property
+    def field_range(self) -> tuple[float, float]:
+        """``(E_min, E_max)`` (V/m)."""
+        return float(self.E[0]), float(self.E[-1])
+
+    @property
+    def quantity_range(self) -> tuple[float, float]:
+        """``(q_min, q_max)``."""
+        return float(self.q[0]), float(self.q[-1])
+
+    def _check_fields(self, E):
+        lo, hi = self.field_range
+        tol = 1e-12 * max(abs(hi), 1.0)
+        if np.any(E < lo - tol) or np.any(E > hi + tol):
+            raise ValueError(f"field outside the valid range [{lo:.6g}, {hi:.6g}] V/m of the map")
+        return np.clip(E, lo, hi)
+
+    def __call__(self, E):
+        """``g(E)``; raises for fields outside the valid range."""
+        E = self._check_fields(np.asarray(E, dtype=float))
+        return self._p(self._to_x(E))
+
+    def derivative(self, E):
+        """``g'(E)`` (quantity per V/m)."""
+        E = self._check_fields(np.asarray(E, dtype=float))
+        dx = 2.0 * E if self.abscissa == "field_squared" else 1.0
+        return self._dp(self._to_x(E)) * dx
+
+    def inverse(self, q):
+        """``g^{-1}(q)`` (V/m) for ``q`` inside the quantity range (raises otherwise).
+
+        Per element: the knot interval is found by bisection on the knot values,
+        then the cubic is solved by Newton steps kept inside the bracket (bisection
+        when a step leaves it) until the bracket is below 1e-15 of the interval."""
+        q = np.asarray(q, dtype=float)
+        lo, hi = self.quantity_range
+        tol = 1e-12 * max(abs(hi), abs(lo), 1e-300)
+        if np.any(q < lo - tol) or np.any(q > hi + tol):
+            raise ValueError(f"quantity outside the range [{lo:.6g}, {hi:.6g}] of the map")
+        flat = np.clip(q, lo, hi).ravel()
+        x = np.array([self._invert_one(v) for v in flat])
+        out = np.sqrt(np.maximum(x, 0.0)) if self.abscissa == "field_squared" else x
+        out = np.clip(out, self.E[0], self.E[-1])
+        return out.reshape(q.shape) if q.ndim else float(out[0])
+
+    def _invert_one(self, v: float) -> float:
+        i = int(np.clip(np.searchsorted(self.q, v, side="right") - 1, 0, self.q.size - 2))
+        x0, x1 = self.x[i], self.x[i + 1]
+        if v <= self.q[i]:
+            return float(x0)
+        if v >= self.q[i + 1]:
+            return float(x1)
+        c3, c2, c1, c0 = self._c[:, i]
+        c0 = c0 - v
+        a, b = 0.0, x1 - x0                       # bracket in s = E - x0: f(a) < 0 < f(b)
+        s = b * (v - self.q[i]) / (self.q[i + 1] - self.q[i])
+        width = b
+        for _ in range(200):
+            f = ((c3 * s + c2) * s + c1) * s + c0
+            if f == 0.0:
+                return float(x0 + s)
+            if f < 0:
+                a = s
+            else:
+                b = s
+            df = (3.0 * c3 * s + 2.0 * c2) * s + c1
+            s_new = s - f / df if df > 0 else 0.5 * (a + b)
+            if not (a < s_new < b):
+                s_new = 0.5 * (a + b)
+            if abs(s_new - s) <= 1e-15 * width or b - a <= 1e-15 * width:
+                return float(x0 + s_new)
+            s = s_new
+        return float(x0 + s)
+
+
+@dataclass
+class ActuatorMap:
+    """A field -> boundary-quantity map with its provenance and limits.
+
+    ``quantity``/``unit``: what ``g`` returns; ``valid_field_max`` (V/m): end of
+    the usable range (the map's upper field); ``fe_field_max``: highest converged
+    field of the FE run; ``truncation``: why the valid range ends where it does;
+    ``critical``: the FE run's first instability, limit points and bifurcations
+    (fields in V/m, None when none was reported); ``pullin_field`` (V/m): the
+    homogeneous pull-in field of the laminate (physics.md 5.1, None if unknown);
+    ``cell_gap`` (m): electrode spacing for ``V = E0 cell_gap``."""
+
+    name: str
+    quantity: str
+    unit: str
+    g: MonotoneMap
+    fe_field_max: float
+    truncation: str
+    critical: dict = field(default_factory=dict)
+    pullin_field: float | None = None
+    cell_gap: float = 100.0e-6
+    source: dict = field(default_factory=dict)
+
+    @property
+    def valid_field_max(self) -> float:
+        """Upper end of the valid field range (V/m)."""
+        return self.g.field_range[1]
+
+    @property
+    def quantity_max(self) -> float:
+        """``g(valid_field_max)`` in the map's unit."""
+        return self.g.quantity_range[1]
+
+    def voltage(self, E):
+        """Electrode voltage (V) for nominal field(s) ``E`` (V/m): ``E cell_gap``."""
+        return np.asarray(E, dtype=float) * self.cell_gap
+
+    def first_critical_field(self) -> float | None:
+        """Lowest critical field (V/m) the FE run reported (instability, limit point or bifurcation)."""
+        vals = [v for v in (self.critical.get("first_instability_V_per_m"),
+                            self.critical.get("first_limit_point_V_per_m"),
+                            self.critical.get("first_bifurcation_V_per_m")) if v is not None]
+        return min(vals) if vals else None
+
+    def margins(self, peak_field: float) -> dict:
+        """Peak field against the map's limits (V/m and ratios)."""
+        crit = self.first_critical_field()
+        out = {"peak_field_V_per_m": float(peak_field),
+               "valid_field_max_V_per_m": self.valid_field_max,
+               "peak_over_valid_max": float(peak_field / self.valid_field_max),
+               "fe_first_critical_field_V_per_m": crit,
+               "margin_to_fe_critical_V_per_m": None if crit is None else float(crit - peak_field),
+               "fe_critical_note": ("none reported by the FE run up to its highest converged field "
+                                    f"{self.fe_field_max:.6g} V/m") if crit is None else "first critical field of the FE run",
+               "homogeneous_pullin_field_V_per_m": self.pullin_field,
+               "margin_to_pullin_V_per_m": None if self.pullin_field is None else float(self.pullin_field - peak_field),
+               "peak_over_pullin": None if self.pullin_field is None else float(peak_field / self.pullin_field)}
+        return out
+
+    def describe(self) -> dict:
+        """Summary of the map (JSON-ready, SI)."""
+        return {"name": self.name, "quantity": self.quantity, "unit": self.unit,
+                "valid_field_range_V_per_m": list(self.g.field_range),
+                "quantity_range": list(self.g.quantity_range),
+                "fe_field_max_V_per_m": self.fe_field_max, "truncation": self.truncation,
+                "critical": self.critical, "homogeneous_pullin_field_V_per_m": self.pullin_field,
+                "cell_gap_m": self.cell_gap, "n_points": int(self.g.E.size), "source": self.source}
+
+
+# ------------------------------------------------------------------ run folders
+def _read_csv(path: Path) -> dict[str, np.ndarray]:
+    with path.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    if not rows:
+        raise ConfigError(f"{path}: no data rows")
+    out = {}
+    for k in rows[0]:
+        vals = [r[k] for r in rows]
+        try:
+            out[k] = np.array([float(v) if v not in ("", None) else np.nan for v in vals])
+        except ValueError:
+            out[k] = np.array(vals, dtype=object)
+    return out
+
+
+@dataclass
+class RunData:
+    """The parts of a complete run folder the maps use: ``data`` (columns of
+    data.csv), ``summary`` (summary.json) and ``config`` (config.resolved.toml)."""
+
+    path: Path
+    data: dict
+    summary: dict
+    config: dict
+
+    @property
+    def kind(self) -> str:
+        """The study kind of the run."""
+        return self.config.get("kind", self.summary.get("meta", {}).get("kind", ""))
+
+    def provenance(self) -> dict:
+        """Folder, kind, config hash and stop reason of the run."""
+        meta = self.summary.get("meta", {})
+        return {"folder": str(self.path), "kind": self.kind, "config_sha256": meta.get("config_sha256"),
+                "stop_reason": self.summary.get("stop_reason")}
+
+
+def read_run(path: str | Path, kind: str | None = None) -> RunData:
+    """Read a complete run folder (data.csv, summary.json, config.resolved.toml);
+    ``kind`` checks the study kind."""
+    p = Path(path)
+    for name in ("data.csv", "summary.json", "config.resolved.toml"):
+        if not (p / name).is_file():
+            raise ConfigError(f"{p}: not a complete run folder ({name} is missing)")
+    run = RunData(p, _read_csv(p / "data.csv"), json.loads((p / "summary.json").read_text()),
+                  tomllib.loads((p / "config.resolved.toml").read_text()))
+    if kind is not None and run.kind != kind:
+        raise ConfigError(f"{p}: a {kind!r} run folder is needed, this one is {run.kind!r}")
+    return run
+
+
+def _geometry(run: RunData) -> dict:
+    return run.config.get("plate", {}).get("geometry", {})
+
+
+def cell_gap(run: RunData) -> float:
+    """Electrode spacing (m): two VHB tapes (physics.md 2)."""
+    return 2.0 * float(_geometry(run).get("tape_thickness", 50.0e-6))
+
+
+def pullin_field(run: RunData) -> float | None:
+    """Homogeneous pull-in field (V/m) of the run's n-cell laminate: the limit point of
+    free equibiaxial actuation with the cover factor ``beta = n/(n+1)`` (physics.md 5.1)."""
+    from ..analytic.homogeneous import incompressible_limit
+
+    g = _geometry(run)
+    if "cells" not in g:
+        return None
+    el = run.config.get("materials", {}).get("elastomer", {})
+    mu, eps = float(el.get("mu", 3.0e4)), float(el.get("eps_r", 3.21)) * EPS0
+    n = int(g["cells"])
+    return float(incompressible_limit(mu, eps, beta=n / (n + 1.0))[0])
+
+
+def critical_fields(run: RunData) -> dict:
+    """First instability, first limit point and first bifurcation of a curvature run (V/m or None)."""
+    s = run.summary
+    fi = s.get("first_instability")
+    lps = [lp.get("field_V_per_m") for lp in s.get("limit_points") or [] if lp.get("field_V_per_m") is not None]
+    bfs = []
+    for b in s.get("bifurcations") or []:
+        v = b.get("field_V_per_m")
+        if v is None and b.get("load_factor") is not None:   # load factor = (E / E_target)^2
+            v = math.sqrt(max(float(b["load_factor"]), 0.0)) * float(run.config.get("field", {}).get("to", 0.0))
+        if v is not None:
+            bfs.append(float(v))
+    return {"first_instability_V_per_m": None if not fi else float(fi["field_V_per_m"]),
+            "first_limit_point_V_per_m": min(lps) if lps else None,
+            "first_bifurcation_V_per_m": min(bfs) if bfs else None,
+            "n_limit_points": len(lps), "n_bifurcations": len(bfs)}
+
+
+def usable_points(E, q, unstable=None) -> tuple[np.ndarray, np.ndarray, str]:
+    """The leading part of an FE path usable for a monotone map: from ``E = 0``
+    while the field and the quantity both increase strictly and the state is
+    stable (``unstable[i]`` True marks a state with negative tangent eigenvalues).
+    Returns ``(E, q, reason)`` with the reason the range ends."""
+    E = np.asarray(E, dtype=float)
+    q = np.asarray(q, dtype=float)
+    if E.size < 2 or E[0] != 0.0:
+        raise ConfigError("the FE path must start at zero field and have two or more states")
+    q = q - q[0]
+    k = 1
+    reason = "highest converged field of the FE run"
+    while k < E.size:
+        if unstable is not None and unstable[k]:
+            reason = f"the FE state at {E[k]:.6g} V/m has negative tangent eigenvalues (unstable); range ends before it"
+            break
+        if not np.isfinite(q[k]) or not np.isfinite(E[k]):
+            reason = f"non-finite data at row {k}"
+            break
+        if E[k] <= E[k - 1]:
+            reason = f"the field stops increasing after {E[k - 1]:.6g} V/m (limit point passed by the continuation)"
+            break
+        if q[k] <= q[k - 1]:
+            reason = (f"the quantity stops increasing between {E[k - 1]:.6g} and {E[k]:.6g} V/m "
+                      "(not invertible beyond)")
+            break
+        k += 1
+    if k < 2:
+        raise ConfigError("fewer than two usable FE states for the actuator map")
+    return E[:k], q[:k], reason
+
+
+def map_from_curvature_run(path, quantity: str = "angle", name: str | None = None) -> ActuatorMap:
+    """Map from a ``curvature_vs_field`` run folder; ``quantity`` in :data:`CURVATURE_COLUMNS`."""
+    if quantity not in CURVATURE_COLUMNS:
+        raise ConfigError(f"quantity must be one of {', '.join(CURVATURE_COLUMNS)}, not {quantity!r}")
+    run = read_run(path, "curvature_vs_field")
+    col, unit = CURVATURE_COLUMNS[quantity]
+    d = run.data
+    if col not in d:
+        raise ConfigError(f"{run.path}: data.csv has no column {col!r}")
+    unstable = d["negative_eigenvalues"] > 0 if "negative_eigenvalues" in d else None
+    E, q, reason = usable_points(d["field_V_per_m"], d[col], unstable)
+    g = _geometry(run)
+    label = name or f"{g.get('cells', '?')}-cell, {g.get('stiffeners', {}).get('count', '?')} strip(s)"
+    return ActuatorMap(label, quantity, unit, MonotoneMap(E, q, "field_squared"), float(np.nanmax(d["field_V_per_m"])), reason,
+                       critical_fields(run), pullin_field(run), cell_gap(run),
+                       {**run.provenance(), "column": col, "cells": g.get("cells"),
+                        "strips": g.get("stiffeners", {}).get("count"), "plate_length_m": g.get("length")})
+
+
+def stiffness_from_force_stroke(path) -> dict:
+    """Slope ``k = F_b / s_free`` (N/m) of the blocking-force line at every field of a
+    ``force_stroke`` run with both values; returns the mean and the per-field values."""
+    run = read_run(path, "force_stroke")
+    rows = [f for f in run.summary.get("fields", []) if f.get("blocking_force_N") and f.get("free_stroke_m")]
+    if not rows:
+        raise ConfigError(f"{run.path}: no field with both a blocking force and a free stroke")
+    ks = [float(f["blocking_force_N"]) / float(f["free_stroke_m"]) for f in rows]
+    return {"stiffness_N_per_m": float(np.mean(ks)), "source": "force_stroke run",
+            "per_field": [{"field_V_per_m": f["field_V_per_m"], "blocking_force_N": f["blocking_force_N"],
+                           "free_stroke_m": f["free_stroke_m"], "slope_N_per_m": k} for f, k in zip(rows, ks)],
+            "spread_over_mean": float((max(ks) - min(ks)) / np.mean(ks)), "run": run.provenance()}
+
+
+def stiffness_analytic(path) -> dict:
+    """Bilayer estimate of the line slope ``k = 3 D / L^3`` (N/m) for the plate of a
+    curvature run: composite bending stiffness ``D`` of analytic/force_stroke.py with
+    paper 2's effective width, plate length ``L``."""
+    from ..analytic.bilayer import BilayerParams, effective_width
+    from ..analytic.force_stroke import composite_bending_stiffness
+
+    run = read_run(path)
+    g = _geometry(run)
+    st = g.get("stiffeners", {})
+    mat = run.config.get("materials", {})
+    count = int(st.get("count", 1))
+    p = BilayerParams(cells=int(g.get("cells", 3)), E1=float(mat.get("tape", {}).get("E", 2.0e9)),
+                      a1=float(st.get("thickness", 50e-6)), w1=float(st.get("width", 3e-3)),
+                      w2=float(g.get("width", 25e-3)), tape=float(g.get("tape_thickness", 50e-6)),
+                      eps_r=float(mat.get("elastomer", {}).get("eps_r", 3.21)))
+    w_eff = effective_width(count, w_stiffener=p.w1, cap=p.w2)
+    D = composite_bending_stiffness(p, w_eff)
+    L = float(g.get("length", 25e-3))
+    return {"stiffness_N_per_m": 3.0 * D / L**3, "source": "bilayer estimate 3 D / L^3",
+            "bending_stiffness_N_m2": D, "effective_width_m": w_eff, "length_m": L}
+
+
+def blocking_force_map(curvature_run, stiffness: float, name: str | None = None,
+                       stiffness_info: dict | None = None) -> ActuatorMap:
+    """``F_b(E) = k s_free(E)`` (N): the blocking-force line through the free stroke of a
+    curvature run with slope ``k`` (N/m)."""
+    if not stiffness > 0:
+        raise ConfigError("the blocking-force line needs a positive stiffness (N/m)")
+    m = map_from_curvature_run(curvature_run, "free_stroke", name)
+    g = MonotoneMap(m.g.E, stiffness * m.g.q, m.g.abscissa)
+    src = {**m.source, "stiffness_N_per_m": stiffness, "stiffness": stiffness_info or {}}
+    return ActuatorMap(m.name, "blocking_force", "N", g, m.fe_field_max, m.truncation, m.critical,
+                       m.pullin_field, m.cell_gap, src)
+
+
+def blocking_force_points_map(force_stroke_run, name: str | None = None) -> ActuatorMap:
+    """``F_b(E)`` (N) through the blocking forces of a ``force_stroke`` run and ``F_b(0) = 0``
+    (a coarse map: one point per field of the run)."""
+    run = read_run(force_stroke_run, "force_stroke")
+    pts = sorted((float(f["field_V_per_m"]), float(f["blocking_force_N"])) for f in run.summary.get("fields", [])
+                 if f.get("blocking_force_N") is not None)
+    E = np.array([0.0] + [p[0] for p in pts])
+    F = np.array([0.0] + [p[1] for p in pts])
+    E, F, reason = usable_points(E, F)
+    g = _geometry(run)
+    label = name or f"{g.get('cells', '?')}-cell, {g.get('stiffeners', {}).get('count', '?')} strip(s)"
+    return ActuatorMap(label, "blocking_force", "N", MonotoneMap(E, F, "field_squared"), pts[-1][0] if pts else 0.0,
+                       reason.replace("FE states", "fields"), {}, pullin_field(run), cell_gap(run), run.provenance())
+
+
+def linear_map(slope: float, field_max: float, quantity: str = "linear", unit: str = "-",
+               n_points: int = 5, name: str = "ideal linear") -> ActuatorMap:
+    """The ideal linear actuator ``q = slope E`` on ``[0, field_max]`` (no FE data, no limits)."""
+    if not (slope > 0 and field_max > 0):
+        raise ValueError("a linear map needs a positive slope and field range")
+    E = np.linspace(0.0, field_max, n_points)
+    return ActuatorMap(name, quantity, unit, MonotoneMap(E, slope * E), field_max,
+                       "given field range of the ideal map", {}, None, 100.0e-6, {"kind": "linear", "slope": slope})

@@ -1,0 +1,245 @@
+"""A chain of DEA cells as a distributed bending actuator (the hyper-redundant arm).
+
+Model (small deflections, Euler-Bernoulli): an arm of ``N`` cells of length
+``l`` end to end, clamped at the root, ``L = N l``. Each cell is a DEA laminate
+whose field gives it a spontaneous (free) curvature ``kappa_i(E_i)`` -- the
+curvature map of a ``curvature_vs_field`` run, taken as uniform over the cell.
+The bending moment is ``EI (xi_yy - kappa_0)``, ``kappa_0`` piecewise constant,
+so per unit mass
+
+    xi_tt + b_b xi_tyyyy + a_b xi_yyyy = a_b (kappa_0)_yy,   a_b = EI/m,
+
+with the Kelvin-Voigt damping on the total curvature rate (the Remark-2
+convention of the bending plant: the active part enters undamped). On ``n``
+L2-orthonormal clamped-free modes ``phi_k`` (Galerkin (70)):
+
+    q'' + Lam (b_b q' + a_b q) = a_b B kappa,   B_ki = phi_k'(y_{i+1}) - phi_k'(y_i),
+
+``y_i = i l`` (the moment jumps at the cell ends act as point couples). A
+uniform curvature over the whole arm gives the static shape ``kappa y^2 / 2``.
+
+Which cells are driven is an input matrix ``S`` (N x n_in): every cell
+independently, all cells with one common command, or one end cell (root or
+tip: boundary actuation). The controller is the same for every configuration:
+LQR state feedback on the modal model augmented with the actuator lag
+(weights on the tip deflection, the modal velocities and the commands) and a
+feed-forward that inverts the designed closed loop at the reference frequency
+``omega``: for ``R = R0 sin(omega t)`` the command ``v_ff = Re(k) R + Im(k) R'/omega``
+with ``k = T(j omega)^H / |T(j omega)|^2`` (``T`` the command -> tip response of
+the closed design loop; minimum-norm for several inputs) makes the unsaturated
+design model track exactly in steady state, so the tracking error left is the
+transient and whatever the actuators cannot deliver. Full-state measurement is assumed
+(a perfect observer). Each cell's curvature command goes through its own DEA
+layout and dynamics (:class:`~deafem.coupled.actuator.ActuatorModel`).
+
+Assumptions stated: linear small-deflection beam (the summary reports the
+largest slope |xi_y| to check it); uniform curvature per cell (no end zones);
+the cells' fields do not interact; the passive bending stiffness ``EI`` and
+the mass per length ``m`` are the same for every cell and do not depend on
+the field. Units: SI (m, s, 1/m, V/m).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.linalg import solve_continuous_are
+
+from ..control.bending_modes import ClampedFreeModes
+from .actuator import ActuatorModel
+
+CONFIGURATIONS = ("independent", "uniform", "tip_cell", "root_cell")
+
+
+@dataclass
+class CellChain:
+    """The arm: ``n_cells`` cells of ``cell_length`` (m), bending stiffness ``EI`` (N m^2),
+    mass per length ``mass_per_length`` (kg/m), first-mode damping ratio, ``n_modes`` modes."""
+
+    n_cells: int
+    cell_length: float
+    EI: float
+    mass_per_length: float
+    damping_ratio: float = 0.01
+    n_modes: int = 10
+
+    def __post_init__(self):
+        if self.n_cells < 1 or self.n_modes < 2:
+            raise ValueError("a chain needs at least one cell and two modes")
+        self.L = self.n_cells * self.cell_length
+        self.a_b = self.EI / self.mass_per_length
+        self.modes = ClampedFreeModes(self.n_modes, self.L)
+        self.Lam = self.modes.stiffness_matrix()
+        self.omega1 = float(self.modes.betaL[0] ** 2 * np.sqrt(self.a_b) / self.L**2)
+        self.b_b = 2.0 * self.damping_ratio * self.a_b / self.omega1
+        ends = np.arange(self.n_cells + 1) * self.cell_length
+        dphi = self.modes.eval(ends, 1)                    # (n_modes, N+1)
+        self.B = dphi[:, 1:] - dphi[:, :-1]
+        self.c_tip = self.modes.tip()
+
+    def selection(self, configuration: str) -> np.ndarray:
+        """Input matrix ``S`` (N x n_in) of a configuration in :data:`CONFIGURATIONS`."""
+        N = self.n_cells
+        if configuration == "independent":
+            return np.eye(N)
+        if configuration == "uniform":
+            return np.ones((N, 1))
+        if configuration == "tip_cell":
+            return np.eye(N)[:, [-1]]
+        if configuration == "root_cell":
+            return np.eye(N)[:, [0]]
+        raise ValueError(f"configuration must be one of {CONFIGURATIONS}, not {configuration!r}")
+
+    def first_order(self):
+        """``(A, Bk)`` of ``x' = A x + Bk kappa`` for ``x = [q, q']`` and cell curvatures ``kappa`` (1/m)."""
+        n = self.n_modes
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        A[n:, :n] = -self.a_b * self.Lam
+        A[n:, n:] = -self.b_b * self.Lam
+        Bk = np.vstack([np.zeros((n, self.n_cells)), self.a_b * self.B])
+        return A, Bk
+
+    def static_tip_per_curvature(self) -> np.ndarray:
+        """Static tip deflection (m) per unit curvature (1/m) of each cell, ``c_tip Lam^-1 B``."""
+        return self.c_tip @ np.linalg.solve(self.Lam, self.B)
+
+    def slopes(self, y, q) -> np.ndarray:
+        """``xi_y`` (rad) at the points ``y`` (m) for coordinate rows ``q``."""
+        return np.atleast_2d(q) @ self.modes.eval(np.atleast_1d(y), 1)
+
+
+@dataclass
+class ChainLQR:
+    """LQR design for ``chain`` with the input matrix ``S`` and an actuator lag ``tau`` (s).
+
+    Weights: ``q_y`` on the tip deflection squared (1/m^2), ``q_v`` on the modal
+    velocities (s^2/m), ``r`` on each command squared (m^2); ``omega`` (rad/s):
+    the reference frequency the feed-forward inverts."""
+
+    chain: CellChain
+    S: np.ndarray
+    tau: float = 0.0
+    q_y: float = 1.0e4
+    q_v: float = 1.0
+    r: float = 1.0e-6
+    omega: float = 1.0
+
+    def __post_init__(self):
+        A0, Bk = self.chain.first_order()
+        Bs = Bk @ self.S
+        n0, m = A0.shape[0], self.S.shape[1]
+        if self.tau > 0:
+            A = np.block([[A0, Bs], [np.zeros((m, n0)), -np.eye(m) / self.tau]])
+            B = np.vstack([np.zeros((n0, m)), np.eye(m) / self.tau])
+        else:
+            A, B = A0, Bs
+        C = np.concatenate([self.chain.c_tip, np.zeros(A.shape[0] - self.chain.n_modes)])
+        n = self.chain.n_modes
+        Q = self.q_y * np.outer(C, C)
+        Q[n:2 * n, n:2 * n] += self.q_v * np.eye(n)
+        Q += 1e-12 * np.eye(A.shape[0])
+        R = self.r * np.eye(m)
+        P = solve_continuous_are(A, B, Q, R)
+        self.A, self.B, self.C = A, B, C
+        self.K = np.linalg.solve(R, B.T @ P)
+        self.n_in = m
+        T = self.response(self.omega)
+        self.k_ff = np.conj(T) / float(np.real(T @ np.conj(T)))
+
+    def response(self, omega: float) -> np.ndarray:
+        """``T(j omega)``: the closed design loop's command -> tip response (m per 1/m), one entry per input."""
+        Acl = self.A - self.B @ self.K
+        Z = 1j * omega * np.eye(Acl.shape[0]) - Acl
+        return self.C @ np.linalg.solve(Z, self.B)
+
+    def feedforward(self, R: float, dR: float) -> np.ndarray:
+        """Feed-forward commands (1/m) for the reference value ``R`` (m) and rate ``dR`` (m/s)."""
+        return self.k_ff.real * R + self.k_ff.imag * dR / self.omega
+
+    def eigenvalues(self) -> np.ndarray:
+        """Design closed-loop eigenvalues (1/s), rightmost first."""
+        ev = np.linalg.eigvals(self.A - self.B @ self.K)
+        return ev[np.argsort(-ev.real)]
+
+
+class ChainLoop:
+    """The arm under :class:`ChainLQR` with one actuator model per cell.
+
+    State ``[q, q', x_act(cell 1), ..., x_act(cell N)]``; the exogenous signal
+    ``ref(t) = (R, R')`` is the tip reference (m, m/s)."""
+
+    def __init__(self, chain: CellChain, design: ChainLQR, actuators: list[ActuatorModel]):
+        if len(actuators) != chain.n_cells:
+            raise ValueError("one actuator model per cell")
+        self.chain, self.design, self.actuators = chain, design, actuators
+        self.A0, self.Bk = chain.first_order()
+        self.n = chain.n_modes
+        self.offsets = np.cumsum([0] + [a.n_states for a in actuators])
+        self.n_states = 2 * self.n + int(self.offsets[-1])
+        self.S = design.S
+        self.active = np.flatnonzero(np.any(self.S != 0, axis=1))
+
+    def initial_state(self) -> np.ndarray:
+        """Arm at rest, actuators at rest."""
+        return np.concatenate([np.zeros(2 * self.n)] + [a.initial_state() for a in self.actuators])
+
+    def _evaluate(self, X, r, count=True):
+        n, ds = self.n, self.design
+        xa = X[2 * n:]
+        # realized curvatures from the actuator states (a lag state is the realized output)
+        if ds.tau > 0:
+            kap_real = np.array([act.layout.net(xa[self.offsets[i]:self.offsets[i + 1]][-act.layout.n_actuators:])
+                                 for i, act in enumerate(self.actuators)])
+            k_ch = np.linalg.lstsq(self.S, kap_real, rcond=None)[0]
+            xd = np.concatenate([X[:2 * n], k_ch])
+        else:
+            xd = X[:2 * n]
+        v = -ds.K @ xd + ds.feedforward(*r)
+        cmd = self.S @ v
+        evs = [act.evaluate(xa[self.offsets[i]:self.offsets[i + 1]], float(cmd[i]), count=count)
+               for i, act in enumerate(self.actuators)]
+        return cmd, evs
+
+    def rhs(self, t, X, ref):
+        """``X'`` for the tip reference ``ref(t) = (R, R')`` (m, m/s)."""
+        n = self.n
+        cmd, evs = self._evaluate(X, ref(t))
+        kap = np.array([ev.u for ev in evs])
+        out = np.empty_like(X)
+        out[:2 * n] = self.A0 @ X[:2 * n] + self.Bk @ kap
+        out[2 * n:] = np.concatenate([ev.dx for ev in evs]) if self.offsets[-1] else np.zeros(0)
+        return out
+
+    def simulate(self, t_eval, ref, *, rtol: float = 1e-7, atol: float = 1e-11) -> dict:
+        """Integrate with BDF; returns ``t``, ``y`` (tip, m), ``R``, commanded and realized
+        curvatures per cell (1/m), applied fields and voltages per DEA, clipping flags,
+        the largest slope ``|xi_y|`` (rad) and the state history."""
+        for a in self.actuators:
+            a.reset_counts()
+        t_eval = np.asarray(t_eval, dtype=float)
+        sol = solve_ivp(lambda t, X: self.rhs(t, X, ref), (t_eval[0], t_eval[-1]), self.initial_state(),
+                        method="BDF", t_eval=t_eval, rtol=rtol, atol=atol)
+        if sol.status != 0:
+            raise RuntimeError(f"chain integration failed: {sol.message}")
+        X = sol.y.T
+        N, nt = self.chain.n_cells, sol.t.size
+        cmd, kap = np.empty((nt, N)), np.empty((nt, N))
+        Ea = [np.empty((nt, a.layout.n_actuators)) for a in self.actuators]
+        clip = np.zeros((nt, N), bool)
+        for k, (tk, Xk) in enumerate(zip(sol.t, X)):
+            c, evs = self._evaluate(Xk, ref(tk), count=False)
+            cmd[k] = c
+            for i, ev in enumerate(evs):
+                kap[k, i], Ea[i][k], clip[k, i] = ev.u, ev.fields_applied, ev.clipped
+        q = X[:, :self.n]
+        y_grid = np.linspace(0.0, self.chain.L, 4 * N + 1)
+        slopes = self.chain.slopes(y_grid, q)
+        counts = {k: sum(a.counts[k] for a in self.actuators) for k in self.actuators[0].counts}
+        return {"t": sol.t, "X": X, "y": q @ self.chain.c_tip, "R": np.array([ref(tk)[0] for tk in sol.t]),
+                "curvature_commanded": cmd, "curvature_realized": kap, "fields_applied": Ea,
+                "voltages": [a.layout.map.voltage(E) for a, E in zip(self.actuators, Ea)],
+                "clipped": clip, "max_abs_slope_rad": float(np.max(np.abs(slopes))), "rhs_counts": counts,
+                "nfev": int(sol.nfev), "diverged": False}
