@@ -59,10 +59,10 @@ class MonotoneMap:
     in the abscissa ``x = E`` (``abscissa = "field"``) or ``x = E^2``
     (``"field_squared"``, the default for FE data: the electrostatic load is
     affine in ``E^2``, so ``q(x)`` is nearly linear at small fields and ``g'(0) = 0``
-    comes out exactly). An end slope that PCHIP sets to zero (a flattening curve)
-    is replaced by half the end secant, which keeps the spline monotone
-    (0 <= slope <= 3 secant) and strictly increasing, so the inverse stays well
-    conditioned up to the end of the range."""
+    comes out exactly). The end slopes are kept at least half the end secant (PCHIP's
+    one-sided formula sets them to zero on a flattening curve); this keeps the
+    spline monotone (0 <= slope <= 3 secant) and strictly increasing, so the
+    inverse stays well conditioned up to the ends of the range."""
 
     def __init__(self, E, q, abscissa: str = "field"):
         E = np.asarray(E, dtype=float)
@@ -80,8 +80,7 @@ class MonotoneMap:
         d = PchipInterpolator(x, q).derivative()(x)
         secant = np.diff(q) / np.diff(x)
         for i, j in ((0, 0), (-1, -1)):
-            if not d[i] > 0:
-                d[i] = 0.5 * secant[j]
+            d[i] = max(d[i], 0.5 * secant[j])
         self.x = x
         self._p = CubicHermiteSpline(x, q, d, extrapolate=False)
         self._dp = self._p.derivative()

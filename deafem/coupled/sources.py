@@ -59,16 +59,60 @@ class CoarseFE(StrictModel):
                 "output": {"vtu": False, "plots": False}}
 
 
+def sweep_point(sweep_folder, point: dict) -> Path:
+    """The run folder of the point of the sweep in ``sweep_folder`` whose grid values
+    equal ``point`` (e.g. ``{"plate.geometry.cells": 3}``; numbers compared as
+    floats); a clear error when none, several, or an unfinished point matches."""
+    import csv
+
+    table = Path(sweep_folder) / "sweep.csv"
+    with table.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    if not rows:
+        raise ConfigError(f"{table} lists no points")
+    missing = [k for k in point if k not in rows[0]]
+    if missing:
+        raise ConfigError(f"{table} has no column {missing[0]!r}; its columns: {', '.join(rows[0])}")
+
+    def same(cell: str, want) -> bool:
+        try:
+            return float(cell) == float(want)
+        except (TypeError, ValueError):
+            return cell == str(want)
+
+    hits = [r for r in rows if all(same(r[k], v) for k, v in point.items())]
+    if len(hits) != 1:
+        raise ConfigError(f"{len(hits)} points of {table} match {point} (exactly one must)")
+    if hits[0].get("status") != "ok":
+        raise ConfigError(f"point {hits[0]['hash']} of {table} is {hits[0].get('status')!r}, not ok: rerun the sweep")
+    return Path(sweep_folder) / "points" / hits[0]["hash"]
+
+
+def _run_folder(path: str, point: dict | None, key: str) -> Path:
+    """``path`` itself (a run folder) or, with ``point``, that point of the sweep folder ``path``."""
+    hint = " (run the FE study or sweep that writes it first; its command is in the coupled study's header)"
+    p = Path(path)
+    if point is not None:
+        if not (p / "sweep.csv").is_file():
+            raise ValueError(f"{key} = {path!r} is not a sweep folder (no sweep.csv){hint}")
+        p = sweep_point(p, point)
+    if not (p / "summary.json").is_file():
+        raise ValueError(f"{key} = {str(p)!r} is not a complete run folder (no summary.json){hint}")
+    return p
+
+
 class ActuatorSpec(StrictModel):
-    """One DEA: ``curvature_run`` (a complete ``curvature_vs_field`` run folder) or
-    ``fe`` (coarse FE runs started here); ``force_stroke_run`` (optional) gives the
-    slope of the blocking-force line. ``stiffness``: that slope, ``"force_stroke"``
+    """One DEA: ``curvature_run`` (a complete ``curvature_vs_field`` run folder, or
+    a sweep folder with ``curvature_point`` selecting one of its points by grid
+    values) or ``fe`` (coarse FE runs started here); ``force_stroke_run`` (optional)
+    gives the slope of the blocking-force line. ``stiffness``: that slope, ``"force_stroke"``
     (from the force-stroke run), ``"analytic"`` (bilayer estimate ``3 D / L^3``),
     ``"auto"`` (force_stroke when a force-stroke run is available, else analytic)
     or a number in N/m."""
 
     name: str | None = None
     curvature_run: str | None = None
+    curvature_point: dict[str, float | int | str] | None = None
     force_stroke_run: str | None = None
     fe: CoarseFE | None = None
     stiffness: Literal["auto", "force_stroke", "analytic"] | float = "auto"
@@ -77,10 +121,12 @@ class ActuatorSpec(StrictModel):
     def _check(self):
         if (self.curvature_run is None) == (self.fe is None):
             raise ValueError("give exactly one of curvature_run (a run folder) or fe (coarse FE runs started here)")
-        for key in ("curvature_run", "force_stroke_run"):
-            p = getattr(self, key)
-            if p is not None and not (Path(p) / "summary.json").is_file():
-                raise ValueError(f"{key} = {p!r} is not a complete run folder (no summary.json)")
+        if self.curvature_point is not None and self.curvature_run is None:
+            raise ValueError("curvature_point selects a point of the sweep folder curvature_run: give curvature_run")
+        if self.curvature_run is not None:
+            _run_folder(self.curvature_run, self.curvature_point, "curvature_run")
+        if self.force_stroke_run is not None:
+            _run_folder(self.force_stroke_run, None, "force_stroke_run")
         has_fs = self.force_stroke_run is not None or (self.fe is not None and self.fe.force_stroke_fields)
         if self.stiffness == "force_stroke" and not has_fs:
             raise ValueError("stiffness = 'force_stroke' needs force_stroke_run or fe.force_stroke_fields")
@@ -140,7 +186,7 @@ def resolve(spec: ActuatorSpec, folder, label: str, progress: bool = False) -> A
 
     name = spec.name
     if spec.fe is None:
-        return ActuatorSource(name, Path(spec.curvature_run),
+        return ActuatorSource(name, _run_folder(spec.curvature_run, spec.curvature_point, "curvature_run"),
                               None if spec.force_stroke_run is None else Path(spec.force_stroke_run), spec.stiffness)
     base = Path(folder.path) / "fe"
     base.mkdir(exist_ok=True)

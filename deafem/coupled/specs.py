@@ -130,18 +130,25 @@ class SearchSpec(StrictModel):
     max_runs: int = Field(24, ge=3, le=200)
 
 
-def largest_amplitude(error, guess: float, target: float, search: SearchSpec) -> dict:
+def largest_amplitude(error, guess: float, target: float, search: SearchSpec, *, label: str = "amplitude search",
+                      progress: bool = False) -> dict:
     """Largest amplitude ``R0`` with ``error(R0) <= target`` by bracketing and bisection.
 
     ``error(R0)`` returns the steady rms error over ``R0`` (None or inf: the run
     failed or diverged, counted as above the target). Assumes the error grows with
-    the amplitude (saturation); every evaluation is returned in ``runs``."""
+    the amplitude (saturation); every evaluation is returned in ``runs``. With
+    ``progress`` a bar (at most ``max_runs`` simulations) shows each R0 and its error."""
+    from tqdm import tqdm
+
     runs = []
+    bar = tqdm(total=search.max_runs, desc=label, unit="run", disable=not progress, dynamic_ncols=True, leave=False)
 
     def ev(R):
         e = error(R)
         e = np.inf if e is None or not np.isfinite(e) else float(e)
         runs.append({"R0_m": float(R), "rms_error_over_R0": e, "meets_target": bool(e <= target)})
+        bar.update(1)
+        bar.set_postfix_str(f"R0 {R * 1e3:.4g} mm: rms {e:.3g} R0")
         return e <= target
 
     R = search.start_fraction * guess
@@ -168,6 +175,7 @@ def largest_amplitude(error, guess: float, target: float, search: SearchSpec) ->
             lo = R
         else:
             hi = R
+    bar.close()
     if lo is None:
         status = "the error target is missed at every amplitude tried (smallest %.3g m)" % min(r["R0_m"] for r in runs)
     elif hi is None:

@@ -411,6 +411,8 @@ def run_twist_tip(cfg: TwistTipStudy, folder, progress: bool) -> dict:
         cl = CoupledTipLoop(loop, act, cfg.lever)
         r = cl.simulate(t)
         scale = max(abs(cfg.reference.H), 1e-300)
+        theta_L = r["X"][:, :n] @ op.e_tip
+        passive = -lay.k_eff * cfg.lever**2 * theta_L       # the actuators' own stiffness against the twist (N m)
         s = actuator_summary({**r, "u_c": moment(r["f_c"]), "u_r": moment(r["f_r"])}, act)
         ol = float(np.max(op.eigenvalues().real))
         entry = {"M_per_s2": M, "open_loop_max_real_eigenvalue_per_s": ol,
@@ -422,7 +424,9 @@ def run_twist_tip(cfg: TwistTipStudy, folder, progress: bool) -> dict:
                          "rms_e_last_third_over_H": float(np.sqrt(np.mean(r["e"][last] ** 2)) / scale),
                          "peak_moment_command_N_m": float(np.max(np.abs(moment(r["f_c"])))),
                          "peak_moment_realized_N_m": float(np.max(np.abs(moment(r["f_r"])))),
-                         "max_abs_twist_tip_rad": float(np.max(np.abs(r["X"][:, :n] @ op.e_tip))), **s}}
+                         "peak_active_moment_realized_N_m": float(np.max(np.abs(moment(r["f_r"]) - passive))),
+                         "peak_passive_moment_N_m": float(np.max(np.abs(passive))),
+                         "max_abs_twist_tip_rad": float(np.max(np.abs(theta_L))), **s}}
         entry["dea"]["moment_authority_N_m"] = [moment(v) for v in lay.input_range(0.0)]
         cases[name] = entry
         cols[f"e_{name}_ideal_rad_m"] = e_i
@@ -520,7 +524,8 @@ def run_amplitude(cfg: AmplitudeStudy, folder, progress: bool) -> dict:
                 return e
 
             ideal = run_bending(beam, cfg.observer, ref, design, None, R0=ref.R0)
-            found = largest_amplitude(error, guess, cfg.target_rms, cfg.search)
+            found = largest_amplitude(error, guess, cfg.target_rms, cfg.search, label=f"{label} / {name}",
+                                      progress=progress)
             A = found["trackable_amplitude_m"]
             at = detail.get(A) if A is not None else None
             entry = {"design": name, "input": input, "static_authority_m": guess,
@@ -668,7 +673,8 @@ def run_chain(cfg: ChainStudy, folder, progress: bool) -> dict:
         if cfg.search_amplitude:
             def error(R0, conf=conf):
                 return _chain_run(chain, cfg, conf, layout, R0)["rms_steady"]
-            found = largest_amplitude(error, authority, cfg.target_rms, cfg.search)
+            found = largest_amplitude(error, authority, cfg.target_rms, cfg.search, label=f"chain {conf}",
+                                      progress=progress)
             entry.update({"trackable_amplitude_m": found["trackable_amplitude_m"], "search_status": found["status"],
                           "search_runs": found["runs"]})
         out[conf] = entry

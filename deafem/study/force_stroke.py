@@ -48,8 +48,9 @@ log = logging.getLogger(__name__)
 class Stroke(StrictModel):
     """Stroke schedule at constant field: from 0 to ``to`` (m; "20 mm") in
     ``steps`` steps, extended by the same increments (up to ``max_factor`` x
-    ``to``) until the force changes sign; ``negative`` (m) adds a branch to
-    ``-negative`` (pulling the edge against the actuator)."""
+    ``to``) until the force changes sign, and cut short once the force past the
+    free stroke is as large as the blocking force; ``negative`` (m) adds a
+    branch to ``-negative`` (pulling the edge against the actuator)."""
 
     to: Length = Field(gt=0)
     steps: int = Field(10, ge=1, le=1000)
@@ -181,8 +182,11 @@ def _one_field(cfg, problem, solver, E, presc, force, table, progress) -> dict:
                           "newton_iterations": st.iterations, "negative_eigenvalues": -1})
             bar.update(0.5 + 0.5 * min(abs(d) / cfg.stroke.to, 1.0), f"stroke {d * 1e3:.4g} mm, force {F * 1e3:.4g} mN")
             step = min(d_step, 2.0 * step) if res.iterations <= 6 else step
-            if sign > 0 and abs(d) >= cfg.stroke.to - 1e-15 and F < 0:
-                break              # past the free stroke: the schedule has done its job
+            if sign > 0 and F < 0 and (abs(d) >= cfg.stroke.to - 1e-15 or -F >= abs(Fb)):
+                # past the free stroke: at the end of the schedule, or as far past it
+                # (in force) as the blocked state is before it; beyond, the plate is
+                # pulled against its own bending and the branch buckles (no data of use)
+                break
     bar.close()
     order = np.argsort(strokes)
     s_arr, f_arr = np.array(strokes)[order], np.array(forces)[order]

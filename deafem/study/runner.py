@@ -45,6 +45,7 @@ KINDS: dict[str, str] = {
     "force_stroke": "deafem.study.force_stroke",
     "control": "deafem.study.control",
     "coupled": "deafem.study.coupled",
+    "layout_optimisation": "deafem.study.layout_optimisation",
 }
 
 

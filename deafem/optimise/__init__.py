@@ -1,0 +1,6 @@
+"""Optimisation of stiffener layouts (issue 7): a bounded search over strip
+count, total width and pitch maximising a force-stroke objective."""
+
+from .layout_search import Candidate, Evaluation, search_layouts
+
+__all__ = ["Candidate", "Evaluation", "search_layouts"]
