@@ -377,18 +377,39 @@ def map_from_curvature_run(path, quantity: str = "angle", name: str | None = Non
                         "strips": g.get("stiffeners", {}).get("count"), "plate_length_m": g.get("length")})
 
 
-def stiffness_from_force_stroke(path) -> dict:
+def stiffness_from_force_stroke(path, curvature_run=None) -> dict:
     """Slope ``k = F_b / s_free`` (N/m) of the blocking-force line at every field of a
-    ``force_stroke`` run with both values; returns the mean and the per-field values."""
+    ``force_stroke`` run with both values; returns the mean and the per-field values.
+
+    With ``curvature_run`` also the blocking force per free tip deflection
+    ``c_b = F_b / w_tip`` (N/m), ``w_tip`` the curvature run's tip deflection at the
+    same field: the blocking-force map is ``F_b(E) = c_b w_tip(E)``. On the free plate
+    ``c_b < k``: the tied far edge of the protocol gives a free stroke below the
+    free tip deflection (force_stroke.py, physics.md 7.2), so ``k w_tip`` would
+    overstate the blocking force."""
     run = read_run(path, "force_stroke")
     rows = [f for f in run.summary.get("fields", []) if f.get("blocking_force_N") and f.get("free_stroke_m")]
     if not rows:
         raise ConfigError(f"{run.path}: no field with both a blocking force and a free stroke")
     ks = [float(f["blocking_force_N"]) / float(f["free_stroke_m"]) for f in rows]
-    return {"stiffness_N_per_m": float(np.mean(ks)), "source": "force_stroke run",
-            "per_field": [{"field_V_per_m": f["field_V_per_m"], "blocking_force_N": f["blocking_force_N"],
-                           "free_stroke_m": f["free_stroke_m"], "slope_N_per_m": k} for f, k in zip(rows, ks)],
-            "spread_over_mean": float((max(ks) - min(ks)) / np.mean(ks)), "run": run.provenance()}
+    per = [{"field_V_per_m": f["field_V_per_m"], "blocking_force_N": f["blocking_force_N"],
+            "free_stroke_m": f["free_stroke_m"], "slope_N_per_m": k} for f, k in zip(rows, ks)]
+    out = {"stiffness_N_per_m": float(np.mean(ks)), "source": "force_stroke run", "per_field": per,
+           "spread_over_mean": float((max(ks) - min(ks)) / np.mean(ks)), "run": run.provenance()}
+    if curvature_run is not None:
+        free = map_from_curvature_run(curvature_run, "free_stroke")
+        cs = []
+        for r in per:
+            E = float(r["field_V_per_m"])
+            if not free.g.E[0] < E <= free.valid_field_max * (1 + 1e-12):
+                raise ConfigError(f"force-stroke field {E:.6g} V/m is outside the curvature run's valid range "
+                                  f"(0, {free.valid_field_max:.6g}] V/m")
+            w = float(free.g(min(E, free.valid_field_max)))
+            r["free_tip_deflection_m"] = w
+            r["blocking_force_per_free_tip_N_per_m"] = float(r["blocking_force_N"]) / w
+            cs.append(r["blocking_force_per_free_tip_N_per_m"])
+        out["blocking_force_per_free_tip_N_per_m"] = float(np.mean(cs))
+    return out
 
 
 def stiffness_analytic(path) -> dict:
@@ -415,14 +436,21 @@ def stiffness_analytic(path) -> dict:
 
 
 def blocking_force_map(curvature_run, stiffness: float, name: str | None = None,
-                       stiffness_info: dict | None = None) -> ActuatorMap:
-    """``F_b(E) = k s_free(E)`` (N): the blocking-force line through the free stroke of a
-    curvature run with slope ``k`` (N/m)."""
+                       stiffness_info: dict | None = None, scale: float | None = None) -> ActuatorMap:
+    """``F_b(E) = c_b w_tip(E)`` (N) through the free tip deflection of a curvature run:
+    ``c_b = scale`` (N/m, the blocking force per free tip deflection measured by a
+    force-stroke run) or, without it, the line slope ``k = stiffness`` (N/m; the
+    bilayer line, whose free stroke is the free tip deflection). The line slope
+    ``k`` is kept in ``source["stiffness_N_per_m"]`` for the passive stiffness."""
     if not stiffness > 0:
         raise ConfigError("the blocking-force line needs a positive stiffness (N/m)")
+    c_b = stiffness if scale is None else scale
+    if not c_b > 0:
+        raise ConfigError("the blocking force per free tip deflection must be positive (N/m)")
     m = map_from_curvature_run(curvature_run, "free_stroke", name)
-    g = MonotoneMap(m.g.E, stiffness * m.g.q, m.g.abscissa)
-    src = {**m.source, "stiffness_N_per_m": stiffness, "stiffness": stiffness_info or {}}
+    g = MonotoneMap(m.g.E, c_b * m.g.q, m.g.abscissa)
+    src = {**m.source, "stiffness_N_per_m": stiffness, "blocking_force_per_free_tip_N_per_m": c_b,
+           "stiffness": stiffness_info or {}}
     return ActuatorMap(m.name, "blocking_force", "N", g, m.fe_field_max, m.truncation, m.critical,
                        m.pullin_field, m.cell_gap, src)
 

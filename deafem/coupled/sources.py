@@ -156,7 +156,8 @@ class ActuatorSource:
         """The map of ``quantity`` (angle, curvature, curvature_fit, free_stroke, blocking_force)."""
         if quantity == "blocking_force":
             info = self.stiffness()
-            return self._fix(blocking_force_map(self.curvature_run, info["stiffness_N_per_m"], self.name, info))
+            return self._fix(blocking_force_map(self.curvature_run, info["stiffness_N_per_m"], self.name, info,
+                                                scale=info.get("blocking_force_per_free_tip_N_per_m")))
         return self._fix(map_from_curvature_run(self.curvature_run, quantity, self.name))
 
     def stiffness(self) -> dict:
@@ -165,7 +166,7 @@ class ActuatorSource:
         if isinstance(c, float):
             return {"stiffness_N_per_m": c, "source": "given in the study"}
         if c == "force_stroke" or (c == "auto" and self.force_stroke_run is not None):
-            out = stiffness_from_force_stroke(self.force_stroke_run)
+            out = stiffness_from_force_stroke(self.force_stroke_run, self.curvature_run)
             if self.relative_to is not None:
                 out["run"]["folder"] = str(Path(out["run"]["folder"]).relative_to(self.relative_to))
             return out

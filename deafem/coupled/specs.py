@@ -154,6 +154,7 @@ def largest_amplitude(error, guess: float, target: float, search: SearchSpec, *,
     R = search.start_fraction * guess
     ok = ev(R)
     lo, hi = (R, None) if ok else (None, R)
+    linear_floor = None
     while len(runs) < search.max_runs and (lo is None or hi is None):
         if lo is None:
             R = hi / search.growth
@@ -161,6 +162,12 @@ def largest_amplitude(error, guess: float, target: float, search: SearchSpec, *,
                 lo = R
             else:
                 hi = R
+                e1, e2 = runs[-2]["rms_error_over_R0"], runs[-1]["rms_error_over_R0"]
+                if np.isfinite(e1) and abs(e1 - e2) <= 1e-3 * e2:
+                    # the relative error no longer depends on the amplitude: the loop is
+                    # linear here (no clipping) and misses the target at every amplitude
+                    linear_floor = e2
+                    break
                 if R < 1e-6 * guess:
                     break
         else:
@@ -176,7 +183,10 @@ def largest_amplitude(error, guess: float, target: float, search: SearchSpec, *,
         else:
             hi = R
     bar.close()
-    if lo is None:
+    if lo is None and linear_floor is not None:
+        status = (f"the error target is missed at every amplitude: below saturation the relative error is "
+                  f"{linear_floor:.3g} independent of R0 (the actuator dynamics, not its range, limit the tracking)")
+    elif lo is None:
         status = "the error target is missed at every amplitude tried (smallest %.3g m)" % min(r["R0_m"] for r in runs)
     elif hi is None:
         status = "no amplitude tried misses the target (largest %.3g m)" % lo
@@ -184,5 +194,5 @@ def largest_amplitude(error, guess: float, target: float, search: SearchSpec, *,
         status = "run budget spent before the bracket closed"
     else:
         status = f"bracketed to {search.rel_tol:g} relative"
-    return {"trackable_amplitude_m": None if lo is None else float(lo),
+    return {"trackable_amplitude_m": None if lo is None else float(lo), "linear_regime_error_over_R0": linear_floor,
             "first_failing_amplitude_m": None if hi is None else float(hi), "status": status, "runs": runs}

@@ -243,12 +243,21 @@ def run_bending_tracking(cfg: BendingTrackingStudy, folder, progress: bool) -> d
     t, t_ss = ref.horizon()
     cols = {"t_s": t, "R_m": ref.R0 * np.sin(ref.omega * t)}
     designs, maps, findings = {}, {}, []
-    for design in cfg.designs.build(beam):
+    from tqdm import tqdm
+
+    built = cfg.designs.build(beam)
+    bar = tqdm(total=len(built) * (2 + len(cfg.time_constant_sweep)), desc="bending tracking", unit="run",
+               disable=not progress, dynamic_ncols=True)
+    for design in built:
         name, ct, p, input = design
         uu, ulabel = UNIT_OF_INPUT[input]
+        bar.set_postfix_str(f"{name}: ideal actuator")
         ideal = run_bending(beam, cfg.observer, ref, design)
+        bar.update(1)
         act = bending_actuator(source, input, beam, cfg.layout, cfg.dynamics)
+        bar.set_postfix_str(f"{name}: DEA in the loop")
         res = run_bending(beam, cfg.observer, ref, design, act, cfg.observer_input)
+        bar.update(1)
         amap = act.layout.map
         maps[amap.quantity] = amap.describe()
         ev = ideal["plant_loop"].eigenvalues()
@@ -287,7 +296,9 @@ def run_bending_tracking(cfg: BendingTrackingStudy, folder, progress: bool) -> d
         sweep = []
         for tau in cfg.time_constant_sweep:
             a2 = bending_actuator(source, input, beam, cfg.layout, cfg.dynamics, tau)
+            bar.set_postfix_str(f"{name}: DEA, tau = {tau:g} s")
             r2 = run_bending(beam, cfg.observer, ref, design, a2, cfg.observer_input)
+            bar.update(1)
             if "failed" in r2:
                 sweep.append({"time_constant_s": tau, "failed": r2["failed"]})
                 continue
@@ -306,6 +317,7 @@ def run_bending_tracking(cfg: BendingTrackingStudy, folder, progress: bool) -> d
             f"({dea['peak_voltage_V']:.4g} V) of {amap.valid_field_max / 1e6:.4g} kV/mm valid, homogeneous pull-in "
             f"{_fmt_kv(amap.pullin_field)}; clipped {sat['time_s']:.3g} s ({100 * sat['fraction']:.3g} %) in "
             f"{sat['episodes']} episodes")
+    bar.close()
     folder.write_table("data.csv", cols)
     return {"stop_reason": "horizon reached in every run" if all(not d["ideal"]["diverged"] and not
                                                                  d.get("dea", {}).get("diverged", False)

@@ -72,6 +72,17 @@ def test_blocking_force_line_and_its_stiffness(tmp_path, curvature_run):
     free = map_from_curvature_run(curvature_run, "free_stroke")
     E = np.linspace(0.0, 2.24e7, 9)
     assert np.allclose(m.g(E), info["stiffness_N_per_m"] * free.g(E), rtol=1e-12, atol=1e-20)
+    # with the curvature run: F_b(E) = c_b w_tip(E) goes through the measured blocking force
+    one = write_force_stroke_run(tmp_path / "fs1", [(1.2e7, 9.5e-5, 6.4e-3)])
+    info1 = stiffness_from_force_stroke(one, curvature_run)
+    w = free.g(1.2e7)
+    assert info1["blocking_force_per_free_tip_N_per_m"] == pytest.approx(9.5e-5 / w, rel=1e-12)
+    m1 = blocking_force_map(curvature_run, info1["stiffness_N_per_m"], stiffness_info=info1,
+                            scale=info1["blocking_force_per_free_tip_N_per_m"])
+    assert m1.g(1.2e7) == pytest.approx(9.5e-5, rel=1e-12)
+    assert m1.source["stiffness_N_per_m"] == pytest.approx(9.5e-5 / 6.4e-3, rel=1e-12)   # line slope kept
+    with pytest.raises(ConfigError, match="outside the curvature run"):
+        stiffness_from_force_stroke(write_force_stroke_run(tmp_path / "fs2", [(3.0e7, 1e-4, 7e-3)]), curvature_run)
     an = stiffness_analytic(curvature_run)
     assert an["stiffness_N_per_m"] == pytest.approx(3 * an["bending_stiffness_N_m2"] / 25e-3**3)
     with pytest.raises(ConfigError):
