@@ -153,6 +153,7 @@ def _one_field(cfg, problem, solver, E, presc, force, table, progress) -> dict:
     d_step = cfg.stroke.to / cfg.stroke.steps
     reason = "stroke schedule done"
     nopt = NewtonOptions(rtol=cfg.solver.rtol, max_iter=cfg.solver.max_iterations)
+    first_unstable = None
     for sign, limit in ((1.0, cfg.stroke.to * cfg.stroke.max_factor), (-1.0, cfg.stroke.negative or 0.0)):
         if limit <= 0:
             continue
@@ -175,11 +176,16 @@ def _one_field(cfg, problem, solver, E, presc, force, table, progress) -> dict:
             st = type(st)(st.step + 1, 1.0, res.x, res.evaluation, loads, res.iterations, "stroke",
                           None, res.records)
             F = force(st.evaluation)
+            neg = _negatives(solver, problem)
+            if neg > 0 and first_unstable is None:
+                first_unstable = d
+                log.warning("the stroke branch at %.4g MV/m is unstable from %.4g mm on (%d negative eigenvalues "
+                            "of the tangent)", E / 1e6, d * 1e3, neg)
             strokes.append(d)
             forces.append(F)
             states.append(st)
             table.append({"field_V_per_m": E, "stage": "stroke", "stroke_m": d, "force_N": F,
-                          "newton_iterations": st.iterations, "negative_eigenvalues": -1})
+                          "newton_iterations": st.iterations, "negative_eigenvalues": neg})
             bar.update(0.5 + 0.5 * min(abs(d) / cfg.stroke.to, 1.0), f"stroke {d * 1e3:.4g} mm, force {F * 1e3:.4g} mN")
             step = min(d_step, 2.0 * step) if res.iterations <= 6 else step
             if sign > 0 and F < 0 and (abs(d) >= cfg.stroke.to - 1e-15 or -F >= abs(Fb)):
@@ -192,8 +198,17 @@ def _one_field(cfg, problem, solver, E, presc, force, table, progress) -> dict:
     s_arr, f_arr = np.array(strokes)[order], np.array(forces)[order]
     free = _free_stroke(problem, solver, E, presc, force, s_arr, f_arr, [states[i] for i in order], cfg)
     out.update(stop_reason=reason if free is not None else reason + "; the force did not change sign",
-               blocking_force_N=Fb, free_stroke_m=free, _strokes=list(s_arr), _forces=list(f_arr))
+               blocking_force_N=Fb, free_stroke_m=free, first_unstable_stroke_m=first_unstable,
+               free_stroke_on_stable_branch=None if free is None else (first_unstable is None or free < first_unstable),
+               _strokes=list(s_arr), _forces=list(f_arr))
     return out
+
+
+def _negatives(solver, problem) -> int:
+    """Negative eigenvalues of the last factorized tangent (the last Newton
+    iteration's, next to the converged state); -1 when the solver cannot tell."""
+    inert = solver.inertia()
+    return -1 if inert is None else int(inert[1] - problem.n_p)
 
 
 def _free_stroke(problem, solver, E, presc, force, s, f, states, cfg, tol=1e-7):

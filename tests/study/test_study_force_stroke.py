@@ -7,6 +7,7 @@ import json
 import pytest
 
 from deafem.errors import ConfigError
+from deafem.solve.linear import pardiso_available
 from deafem.study import load_study, run_study
 
 PS = {"plate": {"geometry": {"length": "25 mm", "width": "1 mm", "active_length": "25 mm", "active_width": "1 mm",
@@ -30,6 +31,9 @@ def test_free_stroke_equals_tip_deflection_in_plane_strain(tmp_path):
     assert abs(r["free_stroke_m"] / tip - 1) < 0.01
     rows = list(csv.DictReader((fs / "data.csv").open()))
     assert rows[0]["stage"] == "blocked" and float(rows[0]["stroke_m"]) == 0.0
+    if pardiso_available():   # the stroke branch of the plane-strain strip is stable at every step (inertia)
+        assert all(int(row["negative_eigenvalues"]) == 0 for row in rows)
+        assert r["first_unstable_stroke_m"] is None and r["free_stroke_on_stable_branch"]
     assert (fs / "plots" / "force_stroke.png").exists()
 
 
