@@ -21,10 +21,12 @@ def mode_displacement(problem, mode: np.ndarray) -> np.ndarray:
 
 def imperfect_mesh(space: HexSpace, field: np.ndarray, amplitude: float) -> skfem.MeshHex:
     """The mesh of ``space`` with every vertex moved by ``amplitude`` (m) times
-    the nodal ``field`` (ndof,) normalized to a maximum vertex displacement of 1;
+    the nodal ``field`` (ndof,) normalized so that its largest vertex
+    displacement component is +1 (an eigensolver's sign is arbitrary; with this
+    convention the sign of ``amplitude`` picks the branch reproducibly);
     element connectivity (and so every region and boundary index) is kept."""
     uv = space.vertex_displacement(field)
-    scale = np.max(np.abs(uv))
+    scale = uv.flat[int(np.argmax(np.abs(uv)))]
     if scale == 0:
         raise ValueError("the imperfection mode is zero at every vertex")
     p = space.mesh.p + amplitude * (uv / scale).T

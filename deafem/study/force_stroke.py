@@ -188,6 +188,12 @@ def _one_field(cfg, problem, solver, E, presc, force, table, progress) -> dict:
                           "newton_iterations": st.iterations, "negative_eigenvalues": neg})
             bar.update(0.5 + 0.5 * min(abs(d) / cfg.stroke.to, 1.0), f"stroke {d * 1e3:.4g} mm, force {F * 1e3:.4g} mN")
             step = min(d_step, 2.0 * step) if res.iterations <= 6 else step
+            if sign > 0 and min(forces) < 0 and F > forces[-2]:
+                # the force rises with the stroke past the free stroke: the branch has
+                # turned or jumped (snap of the stroked plate); beyond, the
+                # stroke-controlled path is not the actuator's curve
+                reason = f"stroke branch ended at {d * 1e3:.4g} mm: the force rises with the stroke past the free stroke"
+                break
             if sign > 0 and F < 0 and (abs(d) >= cfg.stroke.to - 1e-15 or -F >= abs(Fb)):
                 # past the free stroke: at the end of the schedule, or as far past it
                 # (in force) as the blocked state is before it; beyond, the plate is
