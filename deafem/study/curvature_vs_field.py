@@ -104,11 +104,14 @@ def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
         rows.append(row)
         if first_unstable is None and state.n_negative:
             first_unstable = {"field_V_per_m": E, "negative_eigenvalues": state.n_negative, "step": state.step}
-        if vtu is not None and state.step % cfg.output.vtu_every == 0:
+        written = vtu is not None and state.step % cfg.output.vtu_every == 0
+        if written:
             vtu.write(E, vertex_point_data(space, u), in_plane_strain_data(space, u))
         bar.update(state.lam, f"{describe(state.lam)}, curvature {m.curvature:.4g} 1/m")
-        last = (state, u, uv)
+        last = (state, u, uv, E, written)
     bar.close()
+    if vtu is not None and last is not None and not last[4]:      # the final state is always in the series
+        vtu.write(last[3], vertex_point_data(space, last[1]), in_plane_strain_data(space, last[1]))
     summary = {
         "stop_reason": cont.stop_reason,
         "units": {"field": "V/m", "curvature": "1/m", "displacement": "m", "energy": "J (whole plate)"},

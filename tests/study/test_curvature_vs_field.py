@@ -65,7 +65,9 @@ def with_model(model):
 
 def test_half_model_equals_full_model_and_outputs(tmp_path):
     out, s_half, half = run(tmp_path, "half", with_model("half"))
-    _, s_full, full = run(tmp_path, "full", with_model("full"))
+    full_cfg = with_model("full")
+    full_cfg["output"]["vtu_every"] = 1000
+    out_full, s_full, full = run(tmp_path, "full", full_cfg)
     assert s_half["plate"]["half_model"] and not s_full["plate"]["half_model"]
     assert s_full["dofs"] > 1.8 * s_half["dofs"]
     for a, b in zip(half[1:], full[1:]):
@@ -84,6 +86,12 @@ def test_half_model_equals_full_model_and_outputs(tmp_path):
     m = meshio.read(sorted((out / "fields").glob("state_*.vtu"))[-1])
     assert {"green_lagrange_xx", "green_lagrange_yy", "green_lagrange_xy", "region_id"} <= set(m.cell_data)
     assert np.abs(m.point_data["displacement_m"][:, 2]).max() > 0
+    # a stride longer than the run: the first state and, always, the final one
+    vtus = sorted((out_full / "fields").glob("state_*.vtu"))
+    assert len(full) > 2 and len(vtus) == 2
+    m_full = meshio.read(vtus[-1])
+    assert np.abs(m_full.point_data["displacement_m"][:, 2]).max() == pytest.approx(
+        np.abs(m.point_data["displacement_m"][:, 2]).max(), rel=1e-7)
     for png in ("curvature_vs_field.png", "energy_vs_field.png", "tip_deflection_vs_field.png"):
         assert (out / "plots" / png).stat().st_size > 1000
 
