@@ -41,7 +41,8 @@ STATUS_COLUMNS = ["status", "reason"]
 
 
 def headline(summary: dict | None, depth: int = HEADLINE_DEPTH) -> dict[str, Any]:
-    """Flatten the numeric scalars of ``summary`` into ``{"a.b.c": value}``."""
+    """Flatten the numeric scalars of ``summary`` into ``{"a.b.c": value}``; a list
+    of tables is walked by index (``fields.0.blocking_force_N``)."""
     out: dict[str, Any] = {}
 
     def walk(d: dict, prefix: str, level: int) -> None:
@@ -51,6 +52,9 @@ def headline(summary: dict | None, depth: int = HEADLINE_DEPTH) -> dict[str, Any
                 out[name] = v
             elif isinstance(v, dict) and level < depth:
                 walk(v, name + ".", level + 1)
+            elif isinstance(v, list) and level < depth and v and all(isinstance(x, dict) for x in v):
+                for i, x in enumerate(v):              # e.g. fields.0.blocking_force_N
+                    walk(x, f"{name}.{i}.", level + 2)   # the index is a level too
 
     if summary:
         walk(summary, "", 1)

@@ -31,10 +31,12 @@ def test_classify(reason, status):
 def test_headline_flattens_numbers_down_to_two_nested_levels():
     summary = {"stop_reason": "x", "steps": 4, "stable": True, "ratio": 0.5, "nan": math.nan, "none": None,
                "mode": "equibiaxial", "list": [1, 2],
+               "fields": [{"field_V_per_m": 2.08e7, "blocking_force_N": 1e-4, "why": "done"}, {"deep": {"x": 1}}],
                "limit_point": {"field_V_per_m": 2.2e7, "located_by": "parabola"},
                "syntheses": {"filter": {"stable": False, "gain": 1.0, "deep": {"x": 1}}},
                "meta": {"wall_time_s": 0.3, "versions": {"numpy": "2"}}}
     assert headline(summary) == {"steps": 4, "stable": True, "ratio": 0.5, "limit_point.field_V_per_m": 2.2e7,
+                                 "fields.0.field_V_per_m": 2.08e7, "fields.0.blocking_force_N": 1e-4,
                                  "syntheses.filter.stable": False, "syntheses.filter.gain": 1.0,
                                  "meta.wall_time_s": 0.3}
     assert headline(summary, depth=1) == {"steps": 4, "stable": True, "ratio": 0.5}
