@@ -1,7 +1,9 @@
 """The reference plate of the FE core with the field over the whole soft
-area (issue 3): its first critical field and mode are found, and the plate
-reaches 20 MV/m both with a geometric imperfection in that mode and with
-viscous stabilization, the two final tip deflections within 2 %. Long."""
+area (issue 3): its first critical field and mode are found (a bifurcation,
+subcritical), and the plate with a geometric imperfection in that mode
+reaches 20 MV/m both by arc-length through its limit point and by viscous
+stabilization in load control, the two final tip deflections within 2 % and
+the stabilized end state statically stable. Long (~30 min on 2 cores)."""
 
 import numpy as np
 import pytest
@@ -45,30 +47,49 @@ def tip_uz(problem, tip, state):
     return float(u.reshape(-1, 3)[tip, 2].mean())
 
 
+def static_negatives(problem, state, extra):
+    """Negative eigenvalues of the static tangent at ``state`` (``extra`` term left out)."""
+    saved = list(problem.extra_terms)
+    problem.extra_terms[:] = [t for t in saved if t is not extra]
+    try:
+        ev = problem.evaluate(state.x, state.loads, tangent=True)
+    finally:
+        problem.extra_terms[:] = saved
+    solver = make_solver("pardiso")
+    solver.factorize(ev.tangent)
+    return solver.inertia()[1] - problem.n_p
+
+
 def test_full_field_plate_passes_its_bifurcation():
     space, perfect, tip = plate_problem()
     cont, states = run(perfect, bifurcation="stop")
     bif = [c for c in cont.critical_points if c.kind == "bifurcation"]
     assert bif, cont.stop_reason
+    assert abs(bif[0].load_cosine) < 1e-6                  # a mode orthogonal to the load: not a limit point
     field_c = np.sqrt(bif[0].lam) * E_MAX
     print(f"first bifurcation at {field_c / 1e6:.4f} MV/m, load cosine {bif[0].load_cosine:.2e}")
-    # geometric imperfection: 1 % of the plate thickness in the critical mode
+    # geometric imperfection: 1 % of the plate thickness in the critical mode. The
+    # bifurcation is subcritical: the imperfect plate passes a limit point and
+    # arc-length follows its path until the field reaches the target again
     mesh = imperfect_mesh(space, mode_displacement(perfect, bif[0].mode), 0.01 * 0.4e-3)
     _, imperfect, tip_i = plate_problem(mesh)
-    # the imperfect plate may pass a limit point (a subcritical bifurcation):
-    # arc-length follows the path until the field reaches the target again
     c1, s1 = run(imperfect, bifurcation="primary", method="auto", continue_after_limit=400)
     print(f"imperfect plate: {c1.stop_reason}; limit points at "
           f"{[round(np.sqrt(lp.lam) * E_MAX / 1e6, 4) for lp in c1.limit_points]} MV/m")
     assert c1.stop_reason.startswith("target reached"), c1.stop_reason
-    # viscous stabilization on the perfect plate
-    _, damped, tip_d = plate_problem()
+    assert c1.limit_points and np.sqrt(c1.limit_points[0].lam) * E_MAX < field_c
+    # viscous stabilization, load control only, on the same plate: through the
+    # snap in pseudo-time to the same stable state. (On the perfect plate the
+    # primary path stays an equilibrium past the bifurcation, so which branch a
+    # stabilized run takes there is left to round-off; see the closing note.)
+    _, damped, tip_d = plate_problem(mesh)
     stab = ViscousStabilization(damped, fraction=2e-4)
     damped.extra_terms.append(stab)
     c2, s2 = run(damped, bifurcation="primary")
     assert c2.stop_reason.startswith("target reached"), c2.stop_reason
     d1, d2 = tip_uz(imperfect, tip_i, s1[-1]), tip_uz(damped, tip_d, s2[-1])
-    print(f"tip deflection: imperfection {d1 * 1e3:.5f} mm, stabilization {d2 * 1e3:.5f} mm, "
+    print(f"tip deflection: arc-length {d1 * 1e3:.5f} mm, stabilization {d2 * 1e3:.5f} mm, "
           f"dissipated fraction {stab.last_fraction:.2e}")
     assert abs(d1 / d2 - 1) < 0.02
     assert stab.last_fraction < stab.warn_fraction
+    assert static_negatives(damped, s2[-1], stab) == 0          # a stable equilibrium, not a damped transient
