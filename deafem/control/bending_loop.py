@@ -116,7 +116,7 @@ class DPOLoop(LinearLoop):
     # -- linear right-hand side on columns -------------------------------
     def _signals(self, X, d):
         """Controller input/output and plant projections for state columns ``X``."""
-        pl, ob, ct, sl = self.plant, self.observer, self.controller, self.sl
+        ob, ct, sl = self.observer, self.controller, self.sl
         R, dR = d[0], d[1]
         if ob is not None:
             Rh = R - ob.phi_L @ X[sl["r"]]
@@ -127,17 +127,25 @@ class DPOLoop(LinearLoop):
         yc = ct.C @ X[sl["z"]] + ct.D @ w
         return w, yc
 
-    def _rhs_linear(self, X, d):
+    def commanded_input(self, yc):
+        """``(u, du, ddu)`` commanded by the controller output ``yc`` (rows; ``du``,
+        ``ddu`` None for the tip force)."""
+        return (yc[0], yc[1], yc[2]) if self.plant.input == "root_slope" else (yc[0], None, None)
+
+    def _rhs_linear(self, X, d, plant_input=None, observer_input=None):
+        """Right-hand side (columns) of the loop. The boundary input ``(u, du, ddu)``
+        (rows; ``du``, ``ddu`` None for the tip force) is the controller output by
+        default; ``plant_input`` replaces it for the plant and the lifted state
+        ``s``, ``observer_input`` (default: the plant's) for the observer's (a DEA in the loop,
+        :mod:`deafem.coupled.bending`, realizes an input that differs from the command)."""
         pl, ob, ct, sl = self.plant, self.observer, self.controller, self.sl
         w, yc = self._signals(X, d)
         q, dq = X[sl["q"]], X[sl["dq"]]
         F, P = d[2], d[3]
-        if pl.input == "root_slope":
-            u, du, ddu = yc[0], yc[1], yc[2]
-            v = ddu
-        else:
-            u, du, ddu = yc[0], None, None
-            v = u
+        root = pl.input == "root_slope"
+        u, du, ddu = self.commanded_input(yc) if plant_input is None else plant_input
+        uo, duo, dduo = (u, du, ddu) if observer_input is None else observer_input
+        v = ddu if root else u
         force = -pl.K @ (pl.b_b * dq + pl.a_b * q) + np.outer(pl.f_load, F) + np.outer(pl.f_tip, P) + np.outer(pl.f_in, v)
         out = np.zeros_like(X)
         out[sl["q"]] = dq
@@ -146,8 +154,8 @@ class DPOLoop(LinearLoop):
             s = self.Pi @ q + np.outer(ob.c_lift, u)
             ds = self.Pi @ dq + (np.outer(ob.c_lift, du) if du is not None else 0.0)
             ddr, ddh, dW = ob.derivatives(X[sl["r"]], X[sl["dr"]], X[sl["h"]], X[sl["dh"]], X[sl["W"]],
-                                          s, ds, u[None, :], None if du is None else du[None, :],
-                                          None if ddu is None else ddu[None, :])
+                                          s, ds, uo[None, :], None if duo is None else duo[None, :],
+                                          None if dduo is None else dduo[None, :])
             out[sl["r"]] = X[sl["dr"]]
             out[sl["dr"]] = ddr
             out[sl["h"]] = X[sl["dh"]]

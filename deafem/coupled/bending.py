@@ -51,36 +51,15 @@ class CoupledDPOLoop:
         self._assemble()
 
     def _affine(self, Xl, d, U):
-        """Loop right-hand side (columns) for realized inputs ``U`` (3 x k), unprojected."""
+        """Loop right-hand side (columns) for realized inputs ``U`` (3 x k), unprojected:
+        the plant (and the lifted state) take the realized input, the observer the
+        realized or the commanded one (``observer_input``)."""
         lp = self.loop
-        pl, ob, ct, sl = lp.plant, lp.observer, lp.controller, lp.sl
-        w, yc = lp._signals(Xl, d)
-        q, dq = Xl[sl["q"]], Xl[sl["dq"]]
-        v = U[2] if self.root else U[0]
-        force = (-pl.K @ (pl.b_b * dq + pl.a_b * q) + np.outer(pl.f_load, d[2]) + np.outer(pl.f_tip, d[3])
-                 + np.outer(pl.f_in, v))
-        out = np.zeros_like(Xl)
-        out[sl["q"]] = dq
-        out[sl["dq"]] = pl.Minv @ force
-        if ob is not None:
-            if self.observer_input == "realized":
-                uo, duo, dduo = U[0], U[1], U[2]
-            elif self.root:
-                uo, duo, dduo = yc[0], yc[1], yc[2]
-            else:
-                uo, duo, dduo = yc[0], yc[0] * 0.0, yc[0] * 0.0
-            s = lp.Pi @ q + np.outer(ob.c_lift, U[0])
-            ds = lp.Pi @ dq + (np.outer(ob.c_lift, U[1]) if self.root else 0.0)
-            ddr, ddh, dW = ob.derivatives(Xl[sl["r"]], Xl[sl["dr"]], Xl[sl["h"]], Xl[sl["dh"]], Xl[sl["W"]],
-                                          s, ds, uo[None, :], duo[None, :] if self.root else None,
-                                          dduo[None, :] if self.root else None)
-            out[sl["r"]] = Xl[sl["dr"]]
-            out[sl["dr"]] = ddr
-            out[sl["h"]] = Xl[sl["dh"]]
-            out[sl["dh"]] = ddh
-            out[sl["W"]] = dW
-        out[sl["z"]] = ct.A @ Xl[sl["z"]] + ct.B @ w
-        return out
+        realized = (U[0], U[1], U[2]) if self.root else (U[0], None, None)
+        observed = None
+        if self.observer_input == "commanded" and lp.observer is not None:
+            observed = lp.commanded_input(lp._signals(Xl, d)[1])
+        return lp._rhs_linear(Xl, d, plant_input=realized, observer_input=observed)
 
     def _assemble(self):
         N = self.nl
