@@ -31,6 +31,7 @@ import numpy as np
 
 from ..fem.problem import Evaluation, Loads, Problem
 from .newton import IterationRecord, NewtonOptions, newton
+from .stability import negative_eigenvalues
 
 log = logging.getLogger(__name__)
 
@@ -187,10 +188,7 @@ class Continuation:
         return res
 
     def _negative(self) -> int | None:
-        inert = self.solver.inertia()
-        if inert is None:
-            return None
-        return inert[1] - self.problem.n_p
+        return negative_eigenvalues(self.solver, self.problem)
 
     def _stability(self, state: State) -> tuple:
         """(negative eigenvalue count, determinant sign) of the tangent at ``state``."""

@@ -37,6 +37,14 @@ class Eigenpairs:
     vectors: np.ndarray
 
 
+def negative_eigenvalues(solver, problem) -> int | None:
+    """Negative eigenvalues of the displacement block of the matrix ``solver`` last
+    factorized (inertia minus the ``problem.n_p`` negative directions a saddle
+    point of global pressures always has); None when the solver cannot tell."""
+    inert = solver.inertia()
+    return None if inert is None else int(inert[1] - problem.n_p)
+
+
 def _full(K: sp.csr_matrix, upper: bool) -> sp.csr_matrix:
     return full_from_upper(K) if upper else K.tocsr()
 

@@ -38,6 +38,7 @@ from ..fem.problem import Loads
 from ..results.run_folder import RunFolder
 from ..solve.continuation import Continuation, LoadPath
 from ..solve.newton import NewtonOptions, newton
+from ..solve.stability import negative_eigenvalues
 from .fe_common import (StepProgress, add_stabilization, continuation_options, equal_field_checkpoints,
                         make_linear_solver, storage_is_upper)
 from .plate import PlateStudy, build_plate, check_solver, plate_problem
@@ -213,8 +214,8 @@ def _one_field(cfg, problem, solver, E, presc, force, table, progress) -> dict:
 def _negatives(solver, problem) -> int:
     """Negative eigenvalues of the last factorized tangent (the last Newton
     iteration's, next to the converged state); -1 when the solver cannot tell."""
-    inert = solver.inertia()
-    return -1 if inert is None else int(inert[1] - problem.n_p)
+    n = negative_eigenvalues(solver, problem)
+    return -1 if n is None else n
 
 
 def _free_stroke(problem, solver, E, presc, force, s, f, states, cfg, tol=1e-7):

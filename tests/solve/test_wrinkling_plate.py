@@ -16,6 +16,7 @@ from deafem.solve.continuation import Continuation, ContinuationOptions, LoadPat
 from deafem.solve.imperfection import imperfect_mesh, mode_displacement
 from deafem.solve.linear import make_solver, pardiso_available
 from deafem.solve.newton import NewtonOptions
+from deafem.solve.stability import negative_eigenvalues
 from deafem.solve.stabilization import ViscousStabilization
 
 pytestmark = [pytest.mark.slow, pytest.mark.skipif(not pardiso_available(), reason="needs PARDISO")]
@@ -57,7 +58,7 @@ def static_negatives(problem, state, extra):
         problem.extra_terms[:] = saved
     solver = make_solver("pardiso")
     solver.factorize(ev.tangent)
-    return solver.inertia()[1] - problem.n_p
+    return negative_eigenvalues(solver, problem)
 
 
 def test_full_field_plate_passes_its_bifurcation():
