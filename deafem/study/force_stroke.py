@@ -20,7 +20,19 @@ actuator's own forces: on a plane-strain strip the face tie lowers the free
 stroke from the free tip deflection 1.43 mm to 0.38 mm at 8 kV/mm. The
 default ``edge_tie = "midline"`` ties the far edge as a line, at the
 laminate mid-thickness, and leaves the face free to thin; there the free
-stroke equals the free tip deflection to 4e-8. Units: V/m, m, N.
+stroke equals the free tip deflection to 4e-8.
+
+Even tied as a line, the free 3-D plate is not one curve: at the seed's
+fields the tied plate has two stable branches. The protocol's (edge held
+while the field is ramped) keeps the soft regions beside the strip nearly
+level with it; the branch through the free actuator (``released_branch``:
+ramp with the edge free, tie the edge at its mean deflection by blending
+each node's value into the mean, stroke toward zero) has them sagging below
+the strip. Their zero-force strokes differ by 2x (coarse 3-cell one-strip
+plate at 17.6 kV/mm: 4.08 mm on the protocol's branch, 10.45 mm on the
+released one, free tip 10.61 mm), and the released branch turns (a fold in
+the stroke) at 1.06 mm with 0.40 mN, six times the protocol's blocking force;
+at 4 kV/mm the two coincide. Both are reported. Units: V/m, m, N.
 """
 
 from __future__ import annotations
@@ -70,6 +82,11 @@ class Config(PlateStudy):
     #: the laminate mid-thickness (default), or every node of the edge face as
     #: physics.md 7.2 words it (see the module docstring for why that distorts)
     edge_tie: Literal["face", "midline"] = "midline"
+    #: also follow the tied problem's branch through the free actuator (free
+    #: field ramp, edge tied to its mean deflection, stroked toward zero): where
+    #: the tied plate has more than one stable state (the wrinkled soft regions
+    #: beside a strip) its zero-force stroke differs from the protocol's
+    released_branch: bool = False
     output: OutputConfig = Field(default_factory=OutputConfig)
 
     @field_validator("fields")
@@ -101,7 +118,7 @@ def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
     plate = build_plate(cfg.plate)
     mult = 2.0 if plate.half else 1.0
     table = folder.table("data.csv", COLUMNS)
-    results, curves, last = [], {}, None
+    results, curves, released, last = [], {}, {}, None
     for E in cfg.fields:
         # one problem per field keeps every run independent of the previous field
         space, regions, problem = plate_problem(plate, cfg.materials, cfg.solver,
@@ -111,11 +128,11 @@ def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
         add_stabilization(cfg.solver, problem)
         solver = make_linear_solver(cfg.solver, problem)
         on_edge = np.isin(problem.fixed, edge)
-        presc = lambda d: np.where(on_edge, d, 0.0)
         force = lambda ev: -mult * float(ev.internal_force[edge].sum())
-        res = _one_field(cfg, problem, solver, E, presc, force, table, progress)
+        res = _one_field(cfg, plate, space, problem, solver, E, edge, on_edge, force, table, progress)
         results.append(res)
         curves[E] = (np.array(res.pop("_strokes")), np.array(res.pop("_forces")))
+        released[E] = tuple(np.array(a) for a in res.pop("_released"))
         last = res
     summary = {
         "stop_reason": "; ".join(f"{r['field_V_per_m'] / 1e6:.4g} MV/m: {r['stop_reason']}" for r in results),
@@ -125,90 +142,189 @@ def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
         "dofs": last["dofs"] if last else None,
     }
     if cfg.output.plots:
-        _plots(folder, curves, results)
+        _plots(folder, curves, results, released)
     return summary
 
 
-def _one_field(cfg, problem, solver, E, presc, force, table, progress) -> dict:
+def _follow(problem, solver, loads_of, x, t0, t1, first, largest, nopt, on_step=None):
+    """Follow the equilibrium path of ``loads_of(t)`` from the converged state
+    ``x`` at ``t0`` toward ``t1`` (any monotone parameter: a stroke in m, a
+    blend factor) with a secant predictor (a bare jump of prescribed nodes
+    would distort, even invert, the elements next to them) and adaptive steps:
+    the first ``first``, at most ``largest``, halved on a failed Newton solve
+    (down to 1e-4 ``largest``), doubled after an easy one. ``on_step(t, res)``
+    sees every converged Newton result and returns a reason to stop or None.
+    Returns ``(x, t, reason)``; ``reason`` is None when ``t1`` was reached."""
+    sign = 1.0 if t1 >= t0 else -1.0
+    tol = 1e-12 * max(abs(t0), abs(t1), largest)
+    t, prev, step = t0, None, first
+    while sign * (t1 - t) > tol:
+        t_new = t + sign * min(step, abs(t1 - t))
+        x0 = x if prev is None else x + (x - prev[1]) * ((t_new - t) / (t - prev[0]))
+        res = newton(problem, loads_of(t_new), x0, solver, options=nopt)
+        if not res.converged:
+            step *= 0.5
+            if step < 1e-4 * largest:
+                return x, t, f"no equilibrium found beyond {t:.6g} (step to {t_new:.6g}: {res.reason})"
+            continue
+        prev, x, t = (t, x), res.x, t_new
+        if on_step is not None:
+            why = on_step(t, res)
+            if why:
+                return x, t, why
+        step = min(largest, 2.0 * step) if res.iterations <= 6 else step
+    return x, t, None
+
+
+def _ramp(cfg, problem, solver, E, prescribed, bar, label, part):
+    """Ramp the field from 0 to ``E`` (V/m) by load control with the DOFs held at
+    ``prescribed``; return (last converged state or None, stop reason)."""
     opts = continuation_options(cfg.solver, equal_field_checkpoints(cfg.field_steps), method="load")
-    zero = presc(0.0)
-    ramp = LoadPath(Loads(s={"field": 0.0}, prescribed=zero), Loads(s={"field": E**2}, prescribed=zero))
-    bar = StepProgress(progress, f"{cfg.name or 'force_stroke'} {E / 1e6:.4g} MV/m")
-    cont = Continuation(problem, ramp, solver, opts,
-                        describe=lambda lam: f"field {math.sqrt(lam) * E / 1e6:.5g} MV/m")
+    path = LoadPath(Loads(s={"field": 0.0}, prescribed=prescribed), Loads(s={"field": E**2}, prescribed=prescribed))
+    cont = Continuation(problem, path, solver, opts, describe=lambda lam: f"field {math.sqrt(lam) * E / 1e6:.5g} MV/m")
     state = None
     for state in cont.run():
-        bar.update(0.5 * state.lam, f"ramp {math.sqrt(state.lam) * E / 1e6:.4g} MV/m")
-    out = {"field_V_per_m": E, "dofs": problem.n_sys}
+        bar.update(bar.share(state.lam, part), f"{label} {math.sqrt(state.lam) * E / 1e6:.4g} MV/m")
     if state is None or state.lam < 1.0:
+        return None, cont.stop_reason
+    return state, None
+
+
+def _one_field(cfg, plate, space, problem, solver, E, edge, on_edge, force, table, progress) -> dict:
+    presc = lambda d: np.where(on_edge, d, 0.0)
+    at = lambda d: Loads(s={"field": E**2}, prescribed=presc(d))
+    bar = _Bar(progress, f"{cfg.name or 'force_stroke'} {E / 1e6:.4g} MV/m", 3 if cfg.released_branch else 2)
+    out = {"field_V_per_m": E, "dofs": problem.n_sys}
+    state, why = _ramp(cfg, problem, solver, E, presc(0.0), bar, "ramp", 0)
+    if state is None:
         bar.close()
-        out.update(stop_reason=f"field ramp failed: {cont.stop_reason}", blocking_force_N=None,
-                   free_stroke_m=None, _strokes=[], _forces=[])
+        out.update(stop_reason=f"field ramp failed: {why}", blocking_force_N=None, free_stroke_m=None,
+                   _strokes=[], _forces=[], _released=([], []))
         return out
     Fb = force(state.evaluation)
     table.append({"field_V_per_m": E, "stage": "blocked", "stroke_m": 0.0, "force_N": Fb,
                   "newton_iterations": state.iterations,
                   "negative_eigenvalues": -1 if state.n_negative is None else state.n_negative})
-    strokes, forces, states = [0.0], [Fb], [state]
-    # stroke branch(es) at constant field
+    points = [(0.0, Fb, state.x)]
     d_step = cfg.stroke.to / cfg.stroke.steps
-    reason = "stroke schedule done"
     nopt = NewtonOptions(rtol=cfg.solver.rtol, max_iter=cfg.solver.max_iterations)
-    first_unstable = None
-    for sign, limit in ((1.0, cfg.stroke.to * cfg.stroke.max_factor), (-1.0, cfg.stroke.negative or 0.0)):
-        if limit <= 0:
-            continue
-        # secant predictor along the stroke (a bare jump of the tied nodes would
-        # distort, even invert, the elements next to them); the first step is short
-        st, prev, d = states[0], None, 0.0
-        step = 0.1 * d_step
-        while abs(d) < limit - 1e-15:
-            d_new = d + sign * min(step, limit - abs(d))
-            x0 = st.x if prev is None else st.x + (st.x - prev[1]) * ((d_new - d) / (d - prev[0]))
-            loads = Loads(s={"field": E**2}, prescribed=presc(d_new))
-            res = newton(problem, loads, x0, solver, options=nopt)
-            if not res.converged:
-                step *= 0.5
-                if step < 1e-4 * d_step:
-                    reason = f"stroke step to {d_new * 1e3:.4g} mm failed: {res.reason}"
-                    break
-                continue
-            prev, d = (d, st.x), d_new
-            st = type(st)(st.step + 1, 1.0, res.x, res.evaluation, loads, res.iterations, "stroke",
-                          None, res.records)
-            F = force(st.evaluation)
+    unstable = []
+    reason = "stroke schedule done"
+
+    def record(stage, sign):
+        def on_step(d, res):
+            F = force(res.evaluation)
             neg = _negatives(solver, problem)
-            if neg > 0 and first_unstable is None:
-                first_unstable = d
+            if neg > 0 and not unstable and stage == "stroke":
+                unstable.append(d)
                 log.warning("the stroke branch at %.4g MV/m is unstable from %.4g mm on (%d negative eigenvalues "
                             "of the tangent)", E / 1e6, d * 1e3, neg)
-            strokes.append(d)
-            forces.append(F)
-            states.append(st)
-            table.append({"field_V_per_m": E, "stage": "stroke", "stroke_m": d, "force_N": F,
-                          "newton_iterations": st.iterations, "negative_eigenvalues": neg})
-            bar.update(0.5 + 0.5 * min(abs(d) / cfg.stroke.to, 1.0), f"stroke {d * 1e3:.4g} mm, force {F * 1e3:.4g} mN")
-            step = min(d_step, 2.0 * step) if res.iterations <= 6 else step
-            if sign > 0 and min(forces) < 0 and F > forces[-2]:
+            forces = [q[1] for q in points]
+            points.append((d, F, res.x))
+            table.append({"field_V_per_m": E, "stage": stage, "stroke_m": d, "force_N": F,
+                          "newton_iterations": res.iterations, "negative_eigenvalues": neg})
+            bar.update(bar.share(min(abs(d) / cfg.stroke.to, 1.0), 1), f"{stage} {d * 1e3:.4g} mm, force {F * 1e3:.4g} mN")
+            if sign > 0 and min(forces) < 0 and F > forces[-1]:
                 # the force rises with the stroke past the free stroke: the branch has
                 # turned or jumped (snap of the stroked plate); beyond, the
                 # stroke-controlled path is not the actuator's curve
-                reason = f"stroke branch ended at {d * 1e3:.4g} mm: the force rises with the stroke past the free stroke"
-                break
+                return f"stroke branch ended at {d * 1e3:.4g} mm: the force rises with the stroke past the free stroke"
             if sign > 0 and F < 0 and (abs(d) >= cfg.stroke.to - 1e-15 or -F >= abs(Fb)):
                 # past the free stroke: at the end of the schedule, or as far past it
                 # (in force) as the blocked state is before it; beyond, the plate is
                 # pulled against its own bending and the branch buckles (no data of use)
-                break
-    bar.close()
-    order = np.argsort(strokes)
-    s_arr, f_arr = np.array(strokes)[order], np.array(forces)[order]
-    free = _free_stroke(problem, solver, E, presc, force, s_arr, f_arr, [states[i] for i in order], cfg)
+                return "past the free stroke"
+            return None
+        return on_step
+
+    for sign, limit in ((1.0, cfg.stroke.to * cfg.stroke.max_factor), (-1.0, cfg.stroke.negative or 0.0)):
+        if limit <= 0:
+            continue
+        _, d, why = _follow(problem, solver, at, state.x, 0.0, sign * limit, 0.1 * d_step, d_step, nopt,
+                            record("stroke", sign))
+        if why and why != "past the free stroke":
+            reason = why if why.startswith("stroke branch") else f"stroke branch ended at {d * 1e3:.4g} mm: {why}"
+    points.sort(key=lambda q: q[0])
+    s_arr, f_arr = np.array([q[0] for q in points]), np.array([q[1] for q in points])
+    free = _free_stroke(problem, solver, at, force, s_arr, f_arr, [q[2] for q in points], cfg)
+    first_unstable = unstable[0] if unstable else None
     out.update(stop_reason=reason if free is not None else reason + "; the force did not change sign",
                blocking_force_N=Fb, free_stroke_m=free, first_unstable_stroke_m=first_unstable,
                free_stroke_on_stable_branch=None if free is None else (first_unstable is None or free < first_unstable),
-               _strokes=list(s_arr), _forces=list(f_arr))
+               _strokes=list(s_arr), _forces=list(f_arr), _released=([], []))
+    if cfg.released_branch:
+        info, curve = _released_branch(cfg, plate, space, problem, solver, E, edge, on_edge, at, force, table, bar, nopt)
+        out.update({f"released_{k}": v for k, v in info.items()}, _released=curve)
+    bar.close()
     return out
+
+
+def _released_branch(cfg, plate, space, problem, solver, E, edge, on_edge, at, force, table, bar, nopt) -> dict:
+    """The tied problem's branch through the free actuator: ramp the field on the
+    plate with the far edge free, tie the edge's midline to its mean u_z by
+    blending each node's free value into the mean, then stroke from there toward
+    zero (and up, if the force there still pushes) until the branch turns.
+    Returns the branch's summary entries (m, N; reported as ``released_*``)
+    and its curve (strokes, forces)."""
+    _, _, free_problem = plate_problem(plate, cfg.materials, cfg.solver, symmetric=storage_is_upper(cfg.solver),
+                                       supports=cfg.supports)
+    add_stabilization(cfg.solver, free_problem)
+    free_solver = make_linear_solver(cfg.solver, free_problem)
+    zero = np.zeros(len(free_problem.fixed))
+    st, why = _ramp(cfg, free_problem, free_solver, E, zero, bar, "free ramp", 2)
+    if st is None:
+        return {"stop_reason": f"free field ramp failed: {why}"}, ([], [])
+    u, p = free_problem.expand(st.x, zero)
+    tip = space.dofs_of(plate.centreline_nodes()[-1:], [2])[0]
+    info = {"free_tip_uz_m": float(u[tip]), "free_edge_uz_min_m": float(u[edge].min()),
+            "free_edge_uz_max_m": float(u[edge].max()), "free_edge_uz_mean_m": float(u[edge].mean())}
+    g_free, d0 = u[problem.fixed], float(u[edge].mean())
+    blend = lambda t: Loads(s={"field": E**2}, prescribed=np.where(on_edge, (1.0 - t) * g_free + t * d0, 0.0))
+    x, _, why = _follow(problem, solver, blend, problem.compose(u, p), 0.0, 1.0, 2e-3, 0.1, nopt)
+    if why:
+        info["stop_reason"] = f"tying the free edge failed: {why}"
+        return info, ([], [])
+    F0 = force(problem.evaluate(x, at(d0), tangent=False))
+    info["straightening_force_N"] = F0
+    pts = [(d0, F0, x)]
+    table.append({"field_V_per_m": E, "stage": "released", "stroke_m": d0, "force_N": F0,
+                  "newton_iterations": 0, "negative_eigenvalues": _negatives(solver, problem)})
+    d_step = cfg.stroke.to / cfg.stroke.steps
+
+    def on_step(d, res):
+        F = force(res.evaluation)
+        pts.append((d, F, res.x))
+        table.append({"field_V_per_m": E, "stage": "released", "stroke_m": d, "force_N": F,
+                      "newton_iterations": res.iterations, "negative_eigenvalues": _negatives(solver, problem)})
+        bar.update(bar.share(1.0 - d / max(d0, 1e-30), 2), f"released {d * 1e3:.4g} mm, force {F * 1e3:.4g} mN")
+        return "force turned negative" if d > d0 and F <= 0 else None
+
+    if F0 > 0:  # the tied free state still pushes: its zero lies above
+        _follow(problem, solver, at, x, d0, d0 + cfg.stroke.to * cfg.stroke.max_factor, 0.02 * d_step, d_step,
+                nopt, on_step)
+    _, d_end, why = _follow(problem, solver, at, x, d0, 0.0, 0.02 * d_step, d_step, nopt, on_step)
+    pts.sort(key=lambda q: q[0])
+    s_arr, f_arr = np.array([q[0] for q in pts]), np.array([q[1] for q in pts])
+    info.update(free_stroke_m=_free_stroke(problem, solver, at, force, s_arr, f_arr, [q[2] for q in pts], cfg),
+                lowest_stroke_m=float(s_arr[0]), force_at_lowest_stroke_N=float(f_arr[0]),
+                largest_force_N=float(f_arr.max()),
+                stop_reason="reached zero stroke" if why is None else
+                f"the branch turns (fold) at {d_end * 1e3:.4g} mm: {why}")
+    return info, (list(s_arr), list(f_arr))
+
+
+class _Bar(StepProgress):
+    """A progress bar over ``parts`` equal shares (ramp, stroke, released branch)."""
+
+    def __init__(self, enabled: bool, desc: str, parts: int):
+        super().__init__(enabled, desc)
+        self.parts = parts
+        self._part = 0
+
+    def share(self, fraction: float, part: int | None = None) -> float:
+        """Overall progress of ``fraction`` of part ``part`` (default: the current one)."""
+        self._part = self._part if part is None else part
+        return (self._part + min(max(fraction, 0.0), 1.0)) / self.parts
 
 
 def _negatives(solver, problem) -> int:
@@ -218,24 +334,24 @@ def _negatives(solver, problem) -> int:
     return -1 if n is None else n
 
 
-def _free_stroke(problem, solver, E, presc, force, s, f, states, cfg, tol=1e-7):
-    """Root of F(delta) by regula falsi on re-solved states, from the
-    bracketing pair of the solved curve; each solve starts from the linear
-    interpolation of the bracket's states (m; None if F keeps its sign)."""
+def _free_stroke(problem, solver, at, force, s, f, xs, cfg, tol=1e-7):
+    """Root of F(delta) by regula falsi on re-solved states (``at(delta)`` are
+    the loads), from the first bracketing pair of the solved curve (``s``
+    ascending, states ``xs``); each solve starts from the linear interpolation
+    of the bracket's states (m; None if F keeps its sign)."""
     idx = np.nonzero((f[:-1] > 0) & (f[1:] <= 0))[0]
     if not len(idx):
         return None
     i = int(idx[0])
-    lo = (s[i], f[i], states[i].x)
-    hi = (s[i + 1], f[i + 1], states[i + 1].x)
+    lo = (s[i], f[i], xs[i])
+    hi = (s[i + 1], f[i + 1], xs[i + 1])
     if hi[1] == 0.0:
         return float(hi[0])
     d = lo[0]
     for _ in range(40):
         d = lo[0] - lo[1] * (hi[0] - lo[0]) / (hi[1] - lo[1])
         t = (d - lo[0]) / (hi[0] - lo[0])
-        loads = Loads(s={"field": E**2}, prescribed=presc(d))
-        res = newton(problem, loads, (1 - t) * lo[2] + t * hi[2], solver,
+        res = newton(problem, at(d), (1 - t) * lo[2] + t * hi[2], solver,
                      options=NewtonOptions(rtol=cfg.solver.rtol, max_iter=cfg.solver.max_iterations))
         if not res.converged:
             log.warning("free-stroke solve at %.6g m did not converge (%s)", d, res.reason)
@@ -250,7 +366,7 @@ def _free_stroke(problem, solver, E, presc, force, s, f, states, cfg, tol=1e-7):
     return float(d)
 
 
-def _plots(folder, curves, results) -> None:
+def _plots(folder, curves, results, released) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -258,12 +374,21 @@ def _plots(folder, curves, results) -> None:
 
     fig, ax = plt.subplots(figsize=(5.8, 4.0))
     for (E, (s, f)), r in zip(curves.items(), results):
+        line = None
         if len(s):
-            ax.plot(s * 1e3, f * 1e3, "o-", ms=3, label=f"{E / 1e6:.4g} kV/mm")
+            (line,) = ax.plot(s * 1e3, f * 1e3, "o-", ms=3, label=f"{E / 1e6:.4g} kV/mm" + (", protocol" if len(released.get(E, ((), ()))[0]) else ""))
         if r.get("free_stroke_m") is not None:
             ax.plot(r["free_stroke_m"] * 1e3, 0.0, "kx")
+        rs, rf = released.get(E, ((), ()))
+        if len(rs):
+            ax.plot(rs * 1e3, rf * 1e3, "--", color=None if line is None else line.get_color(),
+                    label=f"{E / 1e6:.4g} kV/mm, released branch")
+            if r.get("released_free_tip_uz_m") is not None:
+                ax.plot(r["released_free_tip_uz_m"] * 1e3, 0.0, "k^", ms=5)
+            if r.get("released_free_stroke_m") is not None:
+                ax.plot(r["released_free_stroke_m"] * 1e3, 0.0, "kx")
     ax.axhline(0.0, color="0.5", lw=0.8)
-    ax.set_xlabel("stroke of the tied far edge (mm)")
+    ax.set_xlabel("stroke of the tied far edge (mm)" + ("; triangles: free tip deflection" if released else ""))
     ax.set_ylabel("force on the support (mN)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)

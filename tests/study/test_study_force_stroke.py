@@ -37,6 +37,56 @@ def test_free_stroke_equals_tip_deflection_in_plane_strain(tmp_path):
     assert (fs / "plots" / "force_stroke.png").exists()
 
 
+def test_released_branch_coincides_where_the_tied_plate_has_one_state(tmp_path):
+    """Plane strain (one state per stroke): the branch through the free
+    actuator (free ramp, edge tied to its deflection, stroked to zero) is the
+    protocol's branch: same blocking force and free stroke, no straightening
+    force (the free edge is straight), and the free tip deflection is the
+    curvature study's."""
+    curv = run_study({"kind": "curvature_vs_field", "name": "c", **PS, "field": {"to": "8 kV/mm", "steps": 2},
+                      "output": {"vtu": False, "plots": False, "surface": "none"}}, tmp_path / "c", progress=False)
+    tip = float(list(csv.DictReader((curv / "data.csv").open()))[-1]["tip_uz_m"])
+    fs = run_study({"kind": "force_stroke", "name": "f", **PS, "fields": ["8 kV/mm"], "field_steps": 2,
+                    "stroke": {"to": "2 mm", "steps": 4}, "released_branch": True,
+                    "output": {"vtu": False, "plots": True}}, tmp_path / "f", progress=False)
+    r = json.loads((fs / "summary.json").read_text())["fields"][0]
+    rb = {k[len("released_"):]: v for k, v in r.items() if k.startswith("released_")}
+    assert rb["stop_reason"] == "reached zero stroke" and rb["lowest_stroke_m"] == 0.0
+    assert abs(rb["free_tip_uz_m"] / tip - 1) < 1e-9
+    assert rb["free_edge_uz_max_m"] - rb["free_edge_uz_min_m"] < 1e-9 * tip
+    assert abs(rb["straightening_force_N"]) < 1e-6 * r["blocking_force_N"]
+    assert abs(rb["force_at_lowest_stroke_N"] / r["blocking_force_N"] - 1) < 1e-6
+    assert abs(rb["free_stroke_m"] / r["free_stroke_m"] - 1) < 1e-6
+    rows = list(csv.DictReader((fs / "data.csv").open()))
+    assert sum(row["stage"] == "released" for row in rows) >= 3
+
+
+@pytest.mark.slow
+def test_tied_free_plate_has_two_branches(tmp_path):
+    """3-cell one-strip plate (coarse) at 17.6 kV/mm: the edge held during the
+    ramp and the edge tied at the free actuator's deflection lead to two
+    different stable branches of the tied plate (the wrinkled soft regions
+    beside the strip take different shapes). The released branch's zero-force
+    stroke is the free tip deflection (a few % from it: the edge is
+    straightened); the protocol's is less than half of it; the released branch
+    turns (fold) before zero stroke, at a force far above the protocol's
+    blocking force. Measured (2 mm / 1 mm mesh, 7794 DOFs): protocol 4.08 mm,
+    released 10.45 mm, free tip 10.61 mm, blocking 0.067 mN, fold 1.06 mm at
+    0.40 mN."""
+    geo = {"plate": {"geometry": {"cells": 3, "element_size": "2 mm", "edge_element_size": "1 mm",
+                                  "stiffeners": {"kind": "strips", "count": 1, "width": "3 mm"}}}}
+    fs = run_study({"kind": "force_stroke", "name": "f", **geo, "fields": ["17.6 kV/mm"], "field_steps": 4,
+                    "released_branch": True, "stroke": {"to": "16 mm", "steps": 16},
+                    "output": {"vtu": False, "plots": False}}, tmp_path / "f", progress=False)
+    r = json.loads((fs / "summary.json").read_text())["fields"][0]
+    rb = {k[len("released_"):]: v for k, v in r.items() if k.startswith("released_")}
+    tip = rb["free_tip_uz_m"]
+    assert abs(rb["free_stroke_m"] / tip - 1) < 0.03
+    assert r["free_stroke_m"] < 0.5 * tip
+    assert rb["lowest_stroke_m"] > 0 and "fold" in rb["stop_reason"]
+    assert rb["largest_force_N"] > 3 * r["blocking_force_N"]
+
+
 def test_config_errors():
     with pytest.raises(ConfigError, match="fields"):
         load_study({"kind": "force_stroke", "fields": [], "stroke": {"to": "1 mm"}})
