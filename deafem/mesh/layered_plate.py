@@ -220,10 +220,10 @@ class PlateGeometry(StrictModel):
     tape_thickness: PositiveLength = 50.0e-6
     layers: Literal["merged", "resolved"] = "merged"
     stiffeners: StiffenerLayout = Field(default_factory=StiffenerLayout)
-    element_size: PositiveLength = 1.0e-3
+    element_size: PositiveLength = 0.8e-3
     element_size_x: Optional[PositiveLength] = None
     element_size_y: Optional[PositiveLength] = None
-    edge_element_size: Optional[PositiveLength] = 0.5e-3
+    edge_element_size: Optional[PositiveLength] = 0.4e-3
     grading_ratio: Annotated[float, Field(gt=1.0)] = 1.5
     cover_elements: Annotated[int, Field(ge=1)] = 1
     active_elements: Annotated[int, Field(ge=1)] = 2
