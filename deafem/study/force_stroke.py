@@ -83,9 +83,11 @@ class Config(PlateStudy):
     #: physics.md 7.2 words it (see the module docstring for why that distorts)
     edge_tie: Literal["face", "midline"] = "midline"
     #: also follow the tied problem's branch through the free actuator (free
-    #: field ramp, edge tied to its mean deflection, stroked toward zero): where
-    #: the tied plate has more than one stable state (the wrinkled soft regions
-    #: beside a strip) its zero-force stroke differs from the protocol's
+    #: field ramp, edge tied to its mean deflection, stroked toward zero), and
+    #: release the protocol's zero-force state (edge reactions unloaded as dead
+    #: loads): where the plate has more than one stable state (the soft regions
+    #: beside a strip level with it or sagging) the two zero-force strokes
+    #: differ and the release finds the second free state
     released_branch: bool = False
     output: OutputConfig = Field(default_factory=OutputConfig)
 
@@ -246,38 +248,79 @@ def _one_field(cfg, plate, space, problem, solver, E, edge, on_edge, force, tabl
             reason = why if why.startswith("stroke branch") else f"stroke branch ended at {d * 1e3:.4g} mm: {why}"
     points.sort(key=lambda q: q[0])
     s_arr, f_arr = np.array([q[0] for q in points]), np.array([q[1] for q in points])
-    free = _free_stroke(problem, solver, at, force, s_arr, f_arr, [q[2] for q in points], cfg)
+    free, x_free = _free_stroke(problem, solver, at, force, s_arr, f_arr, [q[2] for q in points], cfg)
     first_unstable = unstable[0] if unstable else None
     out.update(stop_reason=reason if free is not None else reason + "; the force did not change sign",
                blocking_force_N=Fb, free_stroke_m=free, first_unstable_stroke_m=first_unstable,
                free_stroke_on_stable_branch=None if free is None else (first_unstable is None or free < first_unstable),
                _strokes=list(s_arr), _forces=list(f_arr), _released=([], []))
     if cfg.released_branch:
-        info, curve = _released_branch(cfg, plate, space, problem, solver, E, edge, on_edge, at, force, table, bar, nopt)
+        free_plate = _FreePlate(cfg, plate, space, edge)
+        info, curve = _released_branch(cfg, free_plate, problem, solver, E, on_edge, at, force, table, bar, nopt)
         out.update({f"released_{k}": v for k, v in info.items()}, _released=curve)
+        if x_free is not None:
+            rel = free_plate.release(problem, E, x_free, at(free), nopt)
+            out.update({f"protocol_release_{k}": v for k, v in rel.items()})
     bar.close()
     return out
 
 
-def _released_branch(cfg, plate, space, problem, solver, E, edge, on_edge, at, force, table, bar, nopt) -> dict:
+class _FreePlate:
+    """The plate without the edge tie (same mesh, DOF numbering and solver
+    settings): its field ramp, and the release of a tied state."""
+
+    def __init__(self, cfg, plate, space, edge):
+        _, _, self.problem = plate_problem(plate, cfg.materials, cfg.solver, symmetric=storage_is_upper(cfg.solver),
+                                           supports=cfg.supports)
+        add_stabilization(cfg.solver, self.problem)
+        self.solver = make_linear_solver(cfg.solver, self.problem)
+        self.cfg, self.edge = cfg, edge
+        self.zero = np.zeros(len(self.problem.fixed))
+        self.tip = space.dofs_of(plate.centreline_nodes()[-1:], [2])[0]
+
+    def edge_summary(self, u) -> dict:
+        """Free-edge deflections of a full displacement vector (m)."""
+        return {"tip_uz_m": float(u[self.tip]), "edge_uz_min_m": float(u[self.edge].min()),
+                "edge_uz_max_m": float(u[self.edge].max()), "edge_uz_mean_m": float(u[self.edge].mean())}
+
+    def release(self, tied, E, x, loads, nopt) -> dict:
+        """Release the tied state ``x`` (of problem ``tied`` under ``loads``): its
+        edge reactions become dead loads on the free plate, scaled from 1 to 0.
+        Reaching zero gives a free equilibrium at field ``E``: at a zero-force
+        stroke on a branch other than the free actuator's, a second free state.
+        Returns its edge deflections (m), its negative eigenvalues and why the
+        unloading stopped."""
+        ev = tied.evaluate(x, loads, tangent=False)
+        dead = np.zeros_like(ev.internal_force)
+        dead[self.edge] = ev.internal_force[self.edge]
+        p = self.problem
+        p.dead_load = dead
+        u, pr = tied.expand(x, loads.prescribed)
+        unload = lambda t: Loads(s={"field": E**2}, traction=t, prescribed=self.zero)
+        try:
+            xe, t, why = _follow(p, self.solver, unload, p.compose(u, pr), 1.0, 0.0, 0.01, 0.1, nopt)
+        finally:
+            p.dead_load = np.zeros_like(dead)
+        out = {"largest_edge_load_N": float(np.abs(dead[self.edge]).max()),
+               "stop_reason": "reached zero edge load" if why is None else f"unloading stopped at load factor {t:.4g}: {why}"}
+        if why is None:
+            out.update(self.edge_summary(p.expand(xe, self.zero)[0]), negative_eigenvalues=_negatives(self.solver, p))
+        return out
+
+
+def _released_branch(cfg, fp, problem, solver, E, on_edge, at, force, table, bar, nopt) -> dict:
     """The tied problem's branch through the free actuator: ramp the field on the
     plate with the far edge free, tie the edge's midline to its mean u_z by
     blending each node's free value into the mean, then stroke from there toward
     zero (and up, if the force there still pushes) until the branch turns.
     Returns the branch's summary entries (m, N; reported as ``released_*``)
     and its curve (strokes, forces)."""
-    _, _, free_problem = plate_problem(plate, cfg.materials, cfg.solver, symmetric=storage_is_upper(cfg.solver),
-                                       supports=cfg.supports)
-    add_stabilization(cfg.solver, free_problem)
-    free_solver = make_linear_solver(cfg.solver, free_problem)
-    zero = np.zeros(len(free_problem.fixed))
-    st, why = _ramp(cfg, free_problem, free_solver, E, zero, bar, "free ramp", 2)
+    free_problem, zero, edge = fp.problem, fp.zero, fp.edge
+    st, why = _ramp(cfg, free_problem, fp.solver, E, zero, bar, "free ramp", 2)
     if st is None:
         return {"stop_reason": f"free field ramp failed: {why}"}, ([], [])
     u, p = free_problem.expand(st.x, zero)
-    tip = space.dofs_of(plate.centreline_nodes()[-1:], [2])[0]
-    info = {"free_tip_uz_m": float(u[tip]), "free_edge_uz_min_m": float(u[edge].min()),
-            "free_edge_uz_max_m": float(u[edge].max()), "free_edge_uz_mean_m": float(u[edge].mean())}
+    info = {f"free_{k}": v for k, v in fp.edge_summary(u).items()}
     g_free, d0 = u[problem.fixed], float(u[edge].mean())
     blend = lambda t: Loads(s={"field": E**2}, prescribed=np.where(on_edge, (1.0 - t) * g_free + t * d0, 0.0))
     x, _, why = _follow(problem, solver, blend, problem.compose(u, p), 0.0, 1.0, 2e-3, 0.1, nopt)
@@ -305,7 +348,7 @@ def _released_branch(cfg, plate, space, problem, solver, E, edge, on_edge, at, f
     _, d_end, why = _follow(problem, solver, at, x, d0, 0.0, 0.02 * d_step, d_step, nopt, on_step)
     pts.sort(key=lambda q: q[0])
     s_arr, f_arr = np.array([q[0] for q in pts]), np.array([q[1] for q in pts])
-    info.update(free_stroke_m=_free_stroke(problem, solver, at, force, s_arr, f_arr, [q[2] for q in pts], cfg),
+    info.update(free_stroke_m=_free_stroke(problem, solver, at, force, s_arr, f_arr, [q[2] for q in pts], cfg)[0],
                 lowest_stroke_m=float(s_arr[0]), force_at_lowest_stroke_N=float(f_arr[0]),
                 largest_force_N=float(f_arr.max()),
                 stop_reason="reached zero stroke" if why is None else
@@ -338,16 +381,17 @@ def _free_stroke(problem, solver, at, force, s, f, xs, cfg, tol=1e-7):
     """Root of F(delta) by regula falsi on re-solved states (``at(delta)`` are
     the loads), from the first bracketing pair of the solved curve (``s``
     ascending, states ``xs``); each solve starts from the linear interpolation
-    of the bracket's states (m; None if F keeps its sign)."""
+    of the bracket's states. Returns the stroke (m) and the state there, or
+    (None, None) if F keeps its sign; the state is None if its solve failed."""
     idx = np.nonzero((f[:-1] > 0) & (f[1:] <= 0))[0]
     if not len(idx):
-        return None
+        return None, None
     i = int(idx[0])
     lo = (s[i], f[i], xs[i])
     hi = (s[i + 1], f[i + 1], xs[i + 1])
     if hi[1] == 0.0:
-        return float(hi[0])
-    d = lo[0]
+        return float(hi[0]), hi[2]
+    d, x = lo[0], None
     for _ in range(40):
         d = lo[0] - lo[1] * (hi[0] - lo[0]) / (hi[1] - lo[1])
         t = (d - lo[0]) / (hi[0] - lo[0])
@@ -355,15 +399,15 @@ def _free_stroke(problem, solver, at, force, s, f, xs, cfg, tol=1e-7):
                      options=NewtonOptions(rtol=cfg.solver.rtol, max_iter=cfg.solver.max_iterations))
         if not res.converged:
             log.warning("free-stroke solve at %.6g m did not converge (%s)", d, res.reason)
-            return float(d)
-        Fd = force(res.evaluation)
+            return float(d), None
+        Fd, x = force(res.evaluation), res.x
         if abs(Fd) <= tol * max(abs(f[0]), 1e-30) or hi[0] - lo[0] <= 1e-12:
-            return float(d)
+            return float(d), x
         if Fd > 0:
             lo = (d, Fd, res.x)
         else:
             hi = (d, Fd, res.x)
-    return float(d)
+    return float(d), x
 
 
 def _plots(folder, curves, results, released) -> None:

@@ -59,6 +59,9 @@ def test_released_branch_coincides_where_the_tied_plate_has_one_state(tmp_path):
     assert abs(rb["free_stroke_m"] / r["free_stroke_m"] - 1) < 1e-6
     rows = list(csv.DictReader((fs / "data.csv").open()))
     assert sum(row["stage"] == "released" for row in rows) >= 3
+    # releasing the protocol's zero-force state gives back the one free state
+    assert r["protocol_release_stop_reason"] == "reached zero edge load"
+    assert abs(r["protocol_release_tip_uz_m"] / tip - 1) < 1e-6
 
 
 @pytest.mark.slow
@@ -72,7 +75,8 @@ def test_tied_free_plate_has_two_branches(tmp_path):
     turns (fold) before zero stroke, at a force far above the protocol's
     blocking force. Measured (2 mm / 1 mm mesh, 7794 DOFs): protocol 4.08 mm,
     released 10.45 mm, free tip 10.61 mm, blocking 0.067 mN, fold 1.06 mm at
-    0.40 mN."""
+    0.40 mN; the protocol's zero-force state released: a stable free state with
+    its tip at 3.93 mm."""
     geo = {"plate": {"geometry": {"cells": 3, "element_size": "2 mm", "edge_element_size": "1 mm",
                                   "stiffeners": {"kind": "strips", "count": 1, "width": "3 mm"}}}}
     fs = run_study({"kind": "force_stroke", "name": "f", **geo, "fields": ["17.6 kV/mm"], "field_steps": 4,
@@ -85,6 +89,11 @@ def test_tied_free_plate_has_two_branches(tmp_path):
     assert r["free_stroke_m"] < 0.5 * tip
     assert rb["lowest_stroke_m"] > 0 and "fold" in rb["stop_reason"]
     assert rb["largest_force_N"] > 3 * r["blocking_force_N"]
+    # released, the protocol's zero-force state is a second stable free state
+    # (tip 3.93 mm against the free ramp's 10.61 mm): the plate is bistable
+    assert r["protocol_release_stop_reason"] == "reached zero edge load"
+    assert r["protocol_release_negative_eigenvalues"] == 0
+    assert r["protocol_release_tip_uz_m"] < 0.5 * tip
 
 
 def test_config_errors():
