@@ -50,6 +50,7 @@ from ..fem.problem import Loads
 from ..results.run_folder import RunFolder
 from ..solve.continuation import Continuation, LoadPath
 from ..solve.newton import NewtonOptions, newton
+from ..solve.path import follow_path
 from ..solve.stability import negative_eigenvalues
 from .fe_common import (StepProgress, add_stabilization, continuation_options, equal_field_checkpoints,
                         make_linear_solver, storage_is_upper)
@@ -148,36 +149,6 @@ def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
     return summary
 
 
-def _follow(problem, solver, loads_of, x, t0, t1, first, largest, nopt, on_step=None):
-    """Follow the equilibrium path of ``loads_of(t)`` from the converged state
-    ``x`` at ``t0`` toward ``t1`` (any monotone parameter: a stroke in m, a
-    blend factor) with a secant predictor (a bare jump of prescribed nodes
-    would distort, even invert, the elements next to them) and adaptive steps:
-    the first ``first``, at most ``largest``, halved on a failed Newton solve
-    (down to 1e-4 ``largest``), doubled after an easy one. ``on_step(t, res)``
-    sees every converged Newton result and returns a reason to stop or None.
-    Returns ``(x, t, reason)``; ``reason`` is None when ``t1`` was reached."""
-    sign = 1.0 if t1 >= t0 else -1.0
-    tol = 1e-12 * max(abs(t0), abs(t1), largest)
-    t, prev, step = t0, None, first
-    while sign * (t1 - t) > tol:
-        t_new = t + sign * min(step, abs(t1 - t))
-        x0 = x if prev is None else x + (x - prev[1]) * ((t_new - t) / (t - prev[0]))
-        res = newton(problem, loads_of(t_new), x0, solver, options=nopt)
-        if not res.converged:
-            step *= 0.5
-            if step < 1e-4 * largest:
-                return x, t, f"no equilibrium found beyond {t:.6g} (step to {t_new:.6g}: {res.reason})"
-            continue
-        prev, x, t = (t, x), res.x, t_new
-        if on_step is not None:
-            why = on_step(t, res)
-            if why:
-                return x, t, why
-        step = min(largest, 2.0 * step) if res.iterations <= 6 else step
-    return x, t, None
-
-
 def _ramp(cfg, problem, solver, E, prescribed, bar, label, part):
     """Ramp the field from 0 to ``E`` (V/m) by load control with the DOFs held at
     ``prescribed``; return (last converged state or None, stop reason)."""
@@ -242,7 +213,7 @@ def _one_field(cfg, plate, space, problem, solver, E, edge, on_edge, force, tabl
     for sign, limit in ((1.0, cfg.stroke.to * cfg.stroke.max_factor), (-1.0, cfg.stroke.negative or 0.0)):
         if limit <= 0:
             continue
-        _, d, why = _follow(problem, solver, at, state.x, 0.0, sign * limit, 0.1 * d_step, d_step, nopt,
+        _, d, why = follow_path(problem, solver, at, state.x, 0.0, sign * limit, 0.1 * d_step, d_step, nopt,
                             record("stroke", sign))
         if why and why != "past the free stroke":
             reason = why if why.startswith("stroke branch") else f"stroke branch ended at {d * 1e3:.4g} mm: {why}"
@@ -298,7 +269,7 @@ class _FreePlate:
         u, pr = tied.expand(x, loads.prescribed)
         unload = lambda t: Loads(s={"field": E**2}, traction=t, prescribed=self.zero)
         try:
-            xe, t, why = _follow(p, self.solver, unload, p.compose(u, pr), 1.0, 0.0, 0.01, 0.1, nopt)
+            xe, t, why = follow_path(p, self.solver, unload, p.compose(u, pr), 1.0, 0.0, 0.01, 0.1, nopt)
         finally:
             p.dead_load = np.zeros_like(dead)
         out = {"largest_edge_load_N": float(np.abs(dead[self.edge]).max()),
@@ -323,7 +294,7 @@ def _released_branch(cfg, fp, problem, solver, E, on_edge, at, force, table, bar
     info = {f"free_{k}": v for k, v in fp.edge_summary(u).items()}
     g_free, d0 = u[problem.fixed], float(u[edge].mean())
     blend = lambda t: Loads(s={"field": E**2}, prescribed=np.where(on_edge, (1.0 - t) * g_free + t * d0, 0.0))
-    x, _, why = _follow(problem, solver, blend, problem.compose(u, p), 0.0, 1.0, 2e-3, 0.1, nopt)
+    x, _, why = follow_path(problem, solver, blend, problem.compose(u, p), 0.0, 1.0, 2e-3, 0.1, nopt)
     if why:
         info["stop_reason"] = f"tying the free edge failed: {why}"
         return info, ([], [])
@@ -343,9 +314,9 @@ def _released_branch(cfg, fp, problem, solver, E, on_edge, at, force, table, bar
         return "force turned negative" if d > d0 and F <= 0 else None
 
     if F0 > 0:  # the tied free state still pushes: its zero lies above
-        _follow(problem, solver, at, x, d0, d0 + cfg.stroke.to * cfg.stroke.max_factor, 0.02 * d_step, d_step,
+        follow_path(problem, solver, at, x, d0, d0 + cfg.stroke.to * cfg.stroke.max_factor, 0.02 * d_step, d_step,
                 nopt, on_step)
-    _, d_end, why = _follow(problem, solver, at, x, d0, 0.0, 0.02 * d_step, d_step, nopt, on_step)
+    _, d_end, why = follow_path(problem, solver, at, x, d0, 0.0, 0.02 * d_step, d_step, nopt, on_step)
     pts.sort(key=lambda q: q[0])
     s_arr, f_arr = np.array([q[0] for q in pts]), np.array([q[1] for q in pts])
     info.update(free_stroke_m=_free_stroke(problem, solver, at, force, s_arr, f_arr, [q[2] for q in pts], cfg)[0],
@@ -416,6 +387,7 @@ def _plots(folder, curves, results, released) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    two = any(len(c[0]) for c in released.values())
     fig, ax = plt.subplots(figsize=(5.8, 4.0))
     for (E, (s, f)), r in zip(curves.items(), results):
         line = None
@@ -432,10 +404,14 @@ def _plots(folder, curves, results, released) -> None:
             if r.get("released_free_stroke_m") is not None:
                 ax.plot(r["released_free_stroke_m"] * 1e3, 0.0, "kx")
     ax.axhline(0.0, color="0.5", lw=0.8)
-    ax.set_xlabel("stroke of the tied far edge (mm)" + ("; triangles: free tip deflection" if released else ""))
+    ax.set_xlabel("stroke of the tied far edge (mm)" + ("; triangles: free tip deflection" if two else ""))
     ax.set_ylabel("force on the support (mN)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    if two:   # two curves per field: the legend beside the axes
+        fig.set_size_inches(8.4, 4.0)
+        ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    else:
+        ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(folder.plots / "force_stroke.png", dpi=130)
     plt.close(fig)

@@ -1,0 +1,36 @@
+"""Following an equilibrium path in one load parameter with a secant predictor
+(prescribed strokes, blends of prescribed values, dead-load factors)."""
+
+from __future__ import annotations
+
+from .newton import newton
+
+
+def follow_path(problem, solver, loads_of, x, t0, t1, first, largest, nopt, on_step=None):
+    """Follow the equilibrium path of ``loads_of(t)`` from the converged state
+    ``x`` at ``t0`` toward ``t1`` (any monotone parameter: a stroke in m, a
+    blend factor) with a secant predictor (a bare jump of prescribed nodes
+    would distort, even invert, the elements next to them) and adaptive steps:
+    the first ``first``, at most ``largest``, halved on a failed Newton solve
+    (down to 1e-4 ``largest``), doubled after an easy one. ``on_step(t, res)``
+    sees every converged Newton result and returns a reason to stop or None.
+    Returns ``(x, t, reason)``; ``reason`` is None when ``t1`` was reached."""
+    sign = 1.0 if t1 >= t0 else -1.0
+    tol = 1e-12 * max(abs(t0), abs(t1), largest)
+    t, prev, step = t0, None, first
+    while sign * (t1 - t) > tol:
+        t_new = t + sign * min(step, abs(t1 - t))
+        x0 = x if prev is None else x + (x - prev[1]) * ((t_new - t) / (t - prev[0]))
+        res = newton(problem, loads_of(t_new), x0, solver, options=nopt)
+        if not res.converged:
+            step *= 0.5
+            if step < 1e-4 * largest:
+                return x, t, f"no equilibrium found beyond {t:.6g} (step to {t_new:.6g}: {res.reason})"
+            continue
+        prev, x, t = (t, x), res.x, t_new
+        if on_step is not None:
+            why = on_step(t, res)
+            if why:
+                return x, t, why
+        step = min(largest, 2.0 * step) if res.iterations <= 6 else step
+    return x, t, None
