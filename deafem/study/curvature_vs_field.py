@@ -10,7 +10,10 @@ is doubled), and the number of negative eigenvalues of the tangent (loss of
 stability: wrinkling or pull-in). Outputs: data.csv, summary.json, curvature
 and energy plots with the seed's analytical model, VTU series with
 displacement and in-plane Green-Lagrange strains, the deformed top surface
-(STL or PLY through trimesh) at the final state.
+(STL or PLY through trimesh) at the final state. With ``[second_state]``:
+the search for a second stable free state at the final field through a
+tied edge (:mod:`deafem.study.second_state`), second_state.csv and
+``plots/second_state.png``.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ import logging
 from typing import Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from ..analytic import BilayerParams, curvature_eq2, curvature_eq11, plot_fe_vs_analytic
 
@@ -35,6 +38,7 @@ from .fe_common import (StepProgress, add_stabilization, continuation_options, e
                         make_linear_solver, newton_statistics, region_ids, storage_is_upper, vertex_point_data,
                         write_modes)
 from .plate import PlateStudy, build_plate, check_solver, plate_problem
+from .second_state import SecondStateOptions, find_second_state, plot_two_states
 
 log = logging.getLogger(__name__)
 
@@ -52,6 +56,16 @@ class Config(PlateStudy):
     kind: Literal["curvature_vs_field"]
     field: FieldRamp
     output: PlateOutput = Field(default_factory=PlateOutput)
+    #: look for a second free state at the final field through a tied edge
+    #: (``[second_state]``, see :mod:`deafem.study.second_state`)
+    second_state: SecondStateOptions | None = None
+
+    @model_validator(mode="after")
+    def _second_state_needs_a_static_problem(self):
+        if self.second_state is not None and self.solver.stabilization is not None:
+            raise ValueError("second_state: not with solver.stabilization (the viscous term makes the "
+                             "tie, release and field paths history-dependent)")
+        return self
 
 
 COLUMNS = ["step", "field_V_per_m", "curvature_per_m", "curvature_fit_per_m", "curvature_fit_middle_per_m",
@@ -143,7 +157,39 @@ def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
         _plots(folder, rows, cfg, plate)
         if last is not None:
             summary["strain_band"] = _strain_map(folder, plate, space, last[1], rows[-1]["field_V_per_m"])
+    if cfg.second_state is not None and last is not None and rows[-1]["field_V_per_m"] > 0:
+        summary["second_state"] = _second_state(cfg, folder, plate, space, problem, solver, last, rows, progress)
     return summary
+
+
+SECOND_COLUMNS = ["field_V_per_m", "curvature_per_m", "tip_uz_m", "negative_eigenvalues"]
+
+
+def _second_state(cfg, folder, plate, space, problem, solver, last, rows, progress) -> dict:
+    """The second-state search at the final field; writes second_state.csv, the
+    second state's VTU and ``plots/second_state.png``."""
+    E = rows[-1]["field_V_per_m"]
+    bar = StepProgress(progress, f"{cfg.name or 'curvature_vs_field'}: second state")
+    out, branch, x2 = find_second_state(cfg, cfg.second_state, plate, space, problem, solver, E,
+                                        rows[-1]["tip_uz_m"], bar)
+    bar.close()
+    if not out["found"]:
+        log.info("second state at %.4g MV/m: %s", E / 1e6, out["stop_reason"])
+        return out
+    table = folder.table("second_state.csv", SECOND_COLUMNS)
+    for r in branch:
+        table.append(r)
+    out["csv"] = "second_state.csv"
+    u2, _ = problem.expand(x2, np.zeros(len(problem.fixed)))
+    if cfg.output.vtu:
+        ids, _ = region_ids(space, problem.regions)
+        VtuSeries(folder.fields, space.mesh, stem="second_state", cell_data={"region_id": ids}).write(
+            E, vertex_point_data(space, u2), in_plane_strain_data(space, u2))
+        out["vtu"] = "fields/second_state_*.vtu"
+    if cfg.output.plots:
+        plot_two_states(folder.plots / "second_state.png", plate, space, last[1], u2, E)
+        out["png"] = "plots/second_state.png"
+    return out
 
 
 def _strain_map(folder, plate, space, u, field) -> dict:

@@ -55,6 +55,7 @@ from ..solve.stability import negative_eigenvalues
 from .fe_common import (StepProgress, add_stabilization, continuation_options, equal_field_checkpoints,
                         make_linear_solver, storage_is_upper)
 from .plate import PlateStudy, build_plate, check_solver, plate_problem
+from .tied_edge import edge_dofs, release_tie
 
 log = logging.getLogger(__name__)
 
@@ -103,18 +104,6 @@ class Config(PlateStudy):
 COLUMNS = ["field_V_per_m", "stage", "stroke_m", "force_N", "newton_iterations", "negative_eigenvalues"]
 
 
-def _edge_dofs(plate, space, which: str = "face") -> np.ndarray:
-    """The u_z DOFs of the tied far edge: all nodes of the x = L face, or the
-    nodes of its line at the laminate mid-thickness ``z_mid``."""
-    nodes = space.facet_nodes(plate.boundaries["far_edge"])
-    if which == "midline":
-        z = space.node_coords[2, nodes]
-        nodes = nodes[np.abs(z - plate.z_mid) <= 1e-9 * max(plate.z_mid, 1e-12)]
-        if not len(nodes):
-            raise ValueError("no far-edge nodes at the laminate mid-thickness")
-    return space.dofs_of(nodes, [2])
-
-
 def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
     """Run the protocol for every field into ``folder``; return the summary."""
     check_solver(cfg.solver)
@@ -126,8 +115,8 @@ def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
         # one problem per field keeps every run independent of the previous field
         space, regions, problem = plate_problem(plate, cfg.materials, cfg.solver,
                                                 symmetric=storage_is_upper(cfg.solver), supports=cfg.supports,
-                                                extra_fixed=lambda sp_: _edge_dofs(plate, sp_, cfg.edge_tie))
-        edge = _edge_dofs(plate, space, cfg.edge_tie)
+                                                extra_fixed=lambda sp_: edge_dofs(plate, sp_, cfg.edge_tie))
+        edge = edge_dofs(plate, space, cfg.edge_tie)
         add_stabilization(cfg.solver, problem)
         solver = make_linear_solver(cfg.solver, problem)
         on_edge = np.isin(problem.fixed, edge)
@@ -230,7 +219,7 @@ def _one_field(cfg, plate, space, problem, solver, E, edge, on_edge, force, tabl
         info, curve = _released_branch(cfg, free_plate, problem, solver, E, on_edge, at, force, table, bar, nopt)
         out.update({f"released_{k}": v for k, v in info.items()}, _released=curve)
         if x_free is not None:
-            rel = free_plate.release(problem, E, x_free, at(free), nopt)
+            rel = free_plate.release(problem, x_free, at(free), nopt)
             out.update({f"protocol_release_{k}": v for k, v in rel.items()})
     bar.close()
     return out
@@ -254,29 +243,15 @@ class _FreePlate:
         return {"tip_uz_m": float(u[self.tip]), "edge_uz_min_m": float(u[self.edge].min()),
                 "edge_uz_max_m": float(u[self.edge].max()), "edge_uz_mean_m": float(u[self.edge].mean())}
 
-    def release(self, tied, E, x, loads, nopt) -> dict:
-        """Release the tied state ``x`` (of problem ``tied`` under ``loads``): its
-        edge reactions become dead loads on the free plate, scaled from 1 to 0.
-        Reaching zero gives a free equilibrium at field ``E``: at a zero-force
-        stroke on a branch other than the free actuator's, a second free state.
-        Returns its edge deflections (m), its negative eigenvalues and why the
-        unloading stopped."""
-        ev = tied.evaluate(x, loads, tangent=False)
-        dead = np.zeros_like(ev.internal_force)
-        dead[self.edge] = ev.internal_force[self.edge]
-        p = self.problem
-        p.dead_load = dead
-        u, pr = tied.expand(x, loads.prescribed)
-        unload = lambda t: Loads(s={"field": E**2}, traction=t, prescribed=self.zero)
-        try:
-            xe, t, why = follow_path(p, self.solver, unload, p.compose(u, pr), 1.0, 0.0, 0.01, 0.1, nopt)
-        finally:
-            p.dead_load = np.zeros_like(dead)
-        out = {"largest_edge_load_N": float(np.abs(dead[self.edge]).max()),
-               "stop_reason": "reached zero edge load" if why is None else f"unloading stopped at load factor {t:.4g}: {why}"}
-        if why is None:
-            out.update(self.edge_summary(p.expand(xe, self.zero)[0]), negative_eigenvalues=_negatives(self.solver, p))
-        return out
+    def release(self, tied, x, loads, nopt) -> dict:
+        """Release the tied state ``x`` (:func:`~deafem.study.tied_edge.release_tie`);
+        at a zero-force stroke on a branch other than the free actuator's the
+        free state reached is a second one. Its edge deflections (m), negative
+        eigenvalues and why the unloading stopped."""
+        xe, info = release_tie(self.problem, self.solver, tied, x, loads, self.edge, nopt)
+        if xe is not None:
+            info.update(self.edge_summary(self.problem.expand(xe, self.zero)[0]))
+        return info
 
 
 def _released_branch(cfg, fp, problem, solver, E, on_edge, at, force, table, bar, nopt) -> dict:
