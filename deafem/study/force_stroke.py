@@ -49,13 +49,13 @@ from ..config.fe import OutputConfig
 from ..fem.problem import Loads
 from ..results.run_folder import RunFolder
 from ..solve.continuation import Continuation, LoadPath
-from ..solve.newton import NewtonOptions, newton
+from ..solve.newton import NewtonOptions
 from ..solve.path import follow_path
 from ..solve.stability import negative_eigenvalues
 from .fe_common import (StepProgress, add_stabilization, continuation_options, equal_field_checkpoints,
                         make_linear_solver, storage_is_upper)
 from .plate import PlateStudy, build_plate, check_solver, plate_problem
-from .tied_edge import edge_dofs, release_tie
+from .tied_edge import edge_dofs, release_tie, zero_force_stroke
 
 log = logging.getLogger(__name__)
 
@@ -208,7 +208,7 @@ def _one_field(cfg, plate, space, problem, solver, E, edge, on_edge, force, tabl
             reason = why if why.startswith("stroke branch") else f"stroke branch ended at {d * 1e3:.4g} mm: {why}"
     points.sort(key=lambda q: q[0])
     s_arr, f_arr = np.array([q[0] for q in points]), np.array([q[1] for q in points])
-    free, x_free = _free_stroke(problem, solver, at, force, s_arr, f_arr, [q[2] for q in points], cfg)
+    free, x_free = zero_force_stroke(problem, solver, at, force, s_arr, f_arr, [q[2] for q in points], cfg)
     first_unstable = unstable[0] if unstable else None
     out.update(stop_reason=reason if free is not None else reason + "; the force did not change sign",
                blocking_force_N=Fb, free_stroke_m=free, first_unstable_stroke_m=first_unstable,
@@ -294,7 +294,7 @@ def _released_branch(cfg, fp, problem, solver, E, on_edge, at, force, table, bar
     _, d_end, why = follow_path(problem, solver, at, x, d0, 0.0, 0.02 * d_step, d_step, nopt, on_step)
     pts.sort(key=lambda q: q[0])
     s_arr, f_arr = np.array([q[0] for q in pts]), np.array([q[1] for q in pts])
-    info.update(free_stroke_m=_free_stroke(problem, solver, at, force, s_arr, f_arr, [q[2] for q in pts], cfg)[0],
+    info.update(free_stroke_m=zero_force_stroke(problem, solver, at, force, s_arr, f_arr, [q[2] for q in pts], cfg)[0],
                 lowest_stroke_m=float(s_arr[0]), force_at_lowest_stroke_N=float(f_arr[0]),
                 largest_force_N=float(f_arr.max()),
                 stop_reason="reached zero stroke" if why is None else
@@ -321,39 +321,6 @@ def _negatives(solver, problem) -> int:
     iteration's, next to the converged state); -1 when the solver cannot tell."""
     n = negative_eigenvalues(solver, problem)
     return -1 if n is None else n
-
-
-def _free_stroke(problem, solver, at, force, s, f, xs, cfg, tol=1e-7):
-    """Root of F(delta) by regula falsi on re-solved states (``at(delta)`` are
-    the loads), from the first bracketing pair of the solved curve (``s``
-    ascending, states ``xs``); each solve starts from the linear interpolation
-    of the bracket's states. Returns the stroke (m) and the state there, or
-    (None, None) if F keeps its sign; the state is None if its solve failed."""
-    idx = np.nonzero((f[:-1] > 0) & (f[1:] <= 0))[0]
-    if not len(idx):
-        return None, None
-    i = int(idx[0])
-    lo = (s[i], f[i], xs[i])
-    hi = (s[i + 1], f[i + 1], xs[i + 1])
-    if hi[1] == 0.0:
-        return float(hi[0]), hi[2]
-    d, x = lo[0], None
-    for _ in range(40):
-        d = lo[0] - lo[1] * (hi[0] - lo[0]) / (hi[1] - lo[1])
-        t = (d - lo[0]) / (hi[0] - lo[0])
-        res = newton(problem, at(d), (1 - t) * lo[2] + t * hi[2], solver,
-                     options=NewtonOptions(rtol=cfg.solver.rtol, max_iter=cfg.solver.max_iterations))
-        if not res.converged:
-            log.warning("free-stroke solve at %.6g m did not converge (%s)", d, res.reason)
-            return float(d), None
-        Fd, x = force(res.evaluation), res.x
-        if abs(Fd) <= tol * max(abs(f[0]), 1e-30) or hi[0] - lo[0] <= 1e-12:
-            return float(d), x
-        if Fd > 0:
-            lo = (d, Fd, res.x)
-        else:
-            hi = (d, Fd, res.x)
-    return float(d), x
 
 
 def _plots(folder, curves, results, released) -> None:

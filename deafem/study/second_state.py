@@ -33,7 +33,7 @@ from ..solve.path import follow_path
 from ..solve.stability import negative_eigenvalues
 from .fe_common import continuation_options, equal_field_checkpoints, make_linear_solver, storage_is_upper
 from .plate import plate_problem
-from .tied_edge import edge_dofs, release_tie
+from .tied_edge import edge_dofs, release_tie, zero_force_stroke
 
 
 class SecondStateOptions(StrictModel):
@@ -90,10 +90,8 @@ def find_second_state(cfg, opts: SecondStateOptions, plate, space, problem, solv
     if why != "force changed sign":
         out["stop_reason"] = f"the tied stroke found no zero force: {why or 'stroke limit reached'}"
         return out, [], None
-    from .force_stroke import _free_stroke   # the force-stroke protocol's root finder
-
     s, f, xs = (np.array([p[0] for p in pts]), np.array([p[1] for p in pts]), [p[2] for p in pts])
-    d0, x0 = _free_stroke(tied, tsolver, at, force, s, f, xs, cfg)
+    d0, x0 = zero_force_stroke(tied, tsolver, at, force, s, f, xs, cfg)
     if x0 is None:
         out["stop_reason"] = "the zero-force stroke solve failed"
         return out, [], None

@@ -1,13 +1,19 @@
-"""The tied far edge of a plate (physics.md 7.2): its u_z DOFs, and the
-release of a tied state onto the free plate."""
+"""The tied far edge of a plate (physics.md 7.2): its u_z DOFs, the stroke
+at which the tie force vanishes, and the release of a tied state onto the
+free plate."""
 
 from __future__ import annotations
+
+import logging
 
 import numpy as np
 
 from ..fem.problem import Loads
+from ..solve.newton import NewtonOptions, newton
 from ..solve.path import follow_path
 from ..solve.stability import negative_eigenvalues
+
+_log = logging.getLogger(__name__)
 
 
 def edge_dofs(plate, space, which: str = "face") -> np.ndarray:
@@ -48,3 +54,37 @@ def release_tie(free, free_solver, tied, x, loads: Loads, edge: np.ndarray, nopt
     n = negative_eigenvalues(free_solver, free)
     info["negative_eigenvalues"] = -1 if n is None else n
     return xe, info
+
+
+def zero_force_stroke(problem, solver, at, force, s, f, xs, cfg, tol=1e-7):
+    """The free stroke: root of the tie force F(delta) (``force(evaluation)``,
+    N) by regula falsi on re-solved states (``at(delta)`` are the loads,
+    ``cfg.solver`` the Newton settings), from the first bracketing pair of the solved curve (``s``
+    ascending, states ``xs``); each solve starts from the linear interpolation
+    of the bracket's states. Returns the stroke (m) and the state there, or
+    (None, None) if F keeps its sign; the state is None if its solve failed."""
+    idx = np.nonzero((f[:-1] > 0) & (f[1:] <= 0))[0]
+    if not len(idx):
+        return None, None
+    i = int(idx[0])
+    lo = (s[i], f[i], xs[i])
+    hi = (s[i + 1], f[i + 1], xs[i + 1])
+    if hi[1] == 0.0:
+        return float(hi[0]), hi[2]
+    d, x = lo[0], None
+    for _ in range(40):
+        d = lo[0] - lo[1] * (hi[0] - lo[0]) / (hi[1] - lo[1])
+        t = (d - lo[0]) / (hi[0] - lo[0])
+        res = newton(problem, at(d), (1 - t) * lo[2] + t * hi[2], solver,
+                     options=NewtonOptions(rtol=cfg.solver.rtol, max_iter=cfg.solver.max_iterations))
+        if not res.converged:
+            _log.warning("free-stroke solve at %.6g m did not converge (%s)", d, res.reason)
+            return float(d), None
+        Fd, x = force(res.evaluation), res.x
+        if abs(Fd) <= tol * max(abs(f[0]), 1e-30) or hi[0] - lo[0] <= 1e-12:
+            return float(d), x
+        if Fd > 0:
+            lo = (d, Fd, res.x)
+        else:
+            hi = (d, Fd, res.x)
+    return float(d), x
