@@ -45,6 +45,12 @@ def negative_eigenvalues(solver, problem) -> int | None:
     return None if inert is None else int(inert[1] - problem.n_p)
 
 
+def negative_eigenvalues_or_unknown(solver, problem) -> int:
+    """:func:`negative_eigenvalues`, -1 when the solver cannot tell (for tables)."""
+    n = negative_eigenvalues(solver, problem)
+    return -1 if n is None else n
+
+
 def _full(K: sp.csr_matrix, upper: bool) -> sp.csr_matrix:
     return full_from_upper(K) if upper else K.tocsr()
 

@@ -30,6 +30,7 @@ from ..config.fe import FieldRamp, OutputConfig
 from ..fem.problem import Loads
 from ..measure.curvature import plate_centreline_measures
 from ..measure.strain import in_plane_strain_data
+from ..results.plan_view import mirror_half, plan_map
 from ..results.run_folder import RunFolder
 from ..results.surface import deformed_surface, export_surface
 from ..results.vtu import VtuSeries
@@ -209,19 +210,10 @@ def _strain_map(folder, plate, space, u, field) -> dict:
     elast = np.concatenate([plate.regions.get(k, np.array([], int)) for k in ("active", "cover", "border")])
     ztop = float(plate.mesh.p[2, plate.mesh.t[:, elast]].max())
     layer = elast[np.abs(c[2, elast] - c[2, elast][np.argmax(c[2, elast])]) < 1e-12]
-    x, y, eyy = c[0, layer], c[1, layer], E[layer, 1, 1]
-    if plate.half:   # mirror for the picture
-        x, y, eyy = np.concatenate([x, x]), np.concatenate([y, plate.width - y]), np.concatenate([eyy, eyy])
+    x, y, eyy = mirror_half(plate, c[0, layer], c[1, layer], E[layer, 1, 1])
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4))
-    tc = ax.tricontourf(x * 1e3, y * 1e3, eyy, levels=21, cmap="viridis")
-    fig.colorbar(tc, ax=ax, label="E_yy (-)")
-    for y0, y1 in plate.strips:
-        for yy in (y0, y1):
-            ax.axhline(yy * 1e3, color="w", lw=0.6, ls="--")
-    ax.set_xlabel("x (mm)")
-    ax.set_ylabel("y (mm)")
-    ax.set_aspect("equal")
-    ax.set_title(f"lateral strain under the strips, {field / 1e6:.4g} kV/mm")
+    plan_map(fig, ax, plate, x, y, eyy, label="E_yy (-)",
+             title=f"lateral strain under the strips, {field / 1e6:.4g} kV/mm")
     xm = x[np.argmin(np.abs(x - 0.5 * plate.length))]
     sel = np.abs(x - xm) < 1e-12
     order = np.argsort(y[sel])

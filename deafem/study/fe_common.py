@@ -3,13 +3,15 @@ statistics, per-step progress bar and VTU states."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from tqdm import tqdm
 
 from ..config.fe import SolverConfig
-from ..fem.problem import Problem
+from ..fem.problem import Loads, Problem
 from ..fem.space import HexSpace
-from ..solve.continuation import ContinuationOptions
+from ..solve.continuation import Continuation, ContinuationOptions, LoadPath
 from ..solve.linear import make_solver
 from ..solve.newton import NewtonOptions
 
@@ -94,6 +96,23 @@ def write_modes(folder, space: HexSpace, problem: Problem, critical_points, desc
         entry["mode_png"] = f"plots/mode_{k}.png"
         out.append(entry)
     return out
+
+
+def ramp_field(problem: Problem, solver, cfg: SolverConfig, E: float, prescribed, steps: int, on_state=None):
+    """Ramp the nominal field from 0 to ``E`` (V/m) in ``steps`` equal field
+    steps by load control, the constrained DOFs held at ``prescribed`` (m);
+    ``on_state(state)`` sees every converged state. Returns (the last state or
+    None, None) when ``E`` is reached, else (None, the continuation's stop reason)."""
+    path = LoadPath(Loads(s={"field": 0.0}, prescribed=prescribed), Loads(s={"field": E**2}, prescribed=prescribed))
+    cont = Continuation(problem, path, solver, continuation_options(cfg, equal_field_checkpoints(steps), method="load"),
+                        describe=lambda lam: f"field {math.sqrt(lam) * E / 1e6:.5g} MV/m")
+    state = None
+    for state in cont.run():
+        if on_state is not None:
+            on_state(state)
+    if state is None or state.lam < 1.0:
+        return None, cont.stop_reason
+    return state, None
 
 
 def equal_field_checkpoints(steps: int) -> list[float]:

@@ -48,14 +48,12 @@ from ..config.base import ElectricField, Length, StrictModel
 from ..config.fe import OutputConfig
 from ..fem.problem import Loads
 from ..results.run_folder import RunFolder
-from ..solve.continuation import Continuation, LoadPath
 from ..solve.newton import NewtonOptions
 from ..solve.path import follow_path
-from ..solve.stability import negative_eigenvalues
-from .fe_common import (StepProgress, add_stabilization, continuation_options, equal_field_checkpoints,
-                        make_linear_solver, storage_is_upper)
+from ..solve.stability import negative_eigenvalues_or_unknown
+from .fe_common import StepProgress, add_stabilization, make_linear_solver, ramp_field, storage_is_upper
 from .plate import PlateStudy, build_plate, check_solver, plate_problem
-from .tied_edge import edge_dofs, release_tie, zero_force_stroke
+from .tied_edge import release_tie, tied_plate, zero_force_stroke
 
 log = logging.getLogger(__name__)
 
@@ -108,20 +106,12 @@ def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
     """Run the protocol for every field into ``folder``; return the summary."""
     check_solver(cfg.solver)
     plate = build_plate(cfg.plate)
-    mult = 2.0 if plate.half else 1.0
     table = folder.table("data.csv", COLUMNS)
     results, curves, released, last = [], {}, {}, None
     for E in cfg.fields:
         # one problem per field keeps every run independent of the previous field
-        space, regions, problem = plate_problem(plate, cfg.materials, cfg.solver,
-                                                symmetric=storage_is_upper(cfg.solver), supports=cfg.supports,
-                                                extra_fixed=lambda sp_: edge_dofs(plate, sp_, cfg.edge_tie))
-        edge = edge_dofs(plate, space, cfg.edge_tie)
-        add_stabilization(cfg.solver, problem)
-        solver = make_linear_solver(cfg.solver, problem)
-        on_edge = np.isin(problem.fixed, edge)
-        force = lambda ev: -mult * float(ev.internal_force[edge].sum())
-        res = _one_field(cfg, plate, space, problem, solver, E, edge, on_edge, force, table, progress)
+        tied = tied_plate(cfg, plate, cfg.edge_tie)
+        res = _one_field(cfg, plate, tied, E, table, progress)
         results.append(res)
         curves[E] = (np.array(res.pop("_strokes")), np.array(res.pop("_forces")))
         released[E] = tuple(np.array(a) for a in res.pop("_released"))
@@ -139,34 +129,30 @@ def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
 
 
 def _ramp(cfg, problem, solver, E, prescribed, bar, label, part):
-    """Ramp the field from 0 to ``E`` (V/m) by load control with the DOFs held at
-    ``prescribed``; return (last converged state or None, stop reason)."""
-    opts = continuation_options(cfg.solver, equal_field_checkpoints(cfg.field_steps), method="load")
-    path = LoadPath(Loads(s={"field": 0.0}, prescribed=prescribed), Loads(s={"field": E**2}, prescribed=prescribed))
-    cont = Continuation(problem, path, solver, opts, describe=lambda lam: f"field {math.sqrt(lam) * E / 1e6:.5g} MV/m")
-    state = None
-    for state in cont.run():
-        bar.update(bar.share(state.lam, part), f"{label} {math.sqrt(state.lam) * E / 1e6:.4g} MV/m")
-    if state is None or state.lam < 1.0:
-        return None, cont.stop_reason
-    return state, None
+    """:func:`~deafem.study.fe_common.ramp_field` with the progress bar's part ``part``."""
+    return ramp_field(problem, solver, cfg.solver, E, prescribed, cfg.field_steps,
+                      lambda st: bar.update(bar.share(st.lam, part), f"{label} {math.sqrt(st.lam) * E / 1e6:.4g} MV/m"))
 
 
-def _one_field(cfg, plate, space, problem, solver, E, edge, on_edge, force, table, progress) -> dict:
-    presc = lambda d: np.where(on_edge, d, 0.0)
-    at = lambda d: Loads(s={"field": E**2}, prescribed=presc(d))
+def _row(E, stage, stroke, force, iterations, negatives) -> dict:
+    """A data.csv row (V/m, m, N)."""
+    return {"field_V_per_m": E, "stage": stage, "stroke_m": stroke, "force_N": force,
+            "newton_iterations": iterations, "negative_eigenvalues": negatives}
+
+
+def _one_field(cfg, plate, tied, E, table, progress) -> dict:
+    problem, solver, force = tied.problem, tied.solver, tied.force
+    at = lambda d: tied.loads(E, d)
     bar = _Bar(progress, f"{cfg.name or 'force_stroke'} {E / 1e6:.4g} MV/m", 3 if cfg.released_branch else 2)
     out = {"field_V_per_m": E, "dofs": problem.n_sys}
-    state, why = _ramp(cfg, problem, solver, E, presc(0.0), bar, "ramp", 0)
+    state, why = _ramp(cfg, problem, solver, E, tied.prescribed(0.0), bar, "ramp", 0)
     if state is None:
         bar.close()
         out.update(stop_reason=f"field ramp failed: {why}", blocking_force_N=None, free_stroke_m=None,
                    _strokes=[], _forces=[], _released=([], []))
         return out
     Fb = force(state.evaluation)
-    table.append({"field_V_per_m": E, "stage": "blocked", "stroke_m": 0.0, "force_N": Fb,
-                  "newton_iterations": state.iterations,
-                  "negative_eigenvalues": -1 if state.n_negative is None else state.n_negative})
+    table.append(_row(E, "blocked", 0.0, Fb, state.iterations, -1 if state.n_negative is None else state.n_negative))
     points = [(0.0, Fb, state.x)]
     d_step = cfg.stroke.to / cfg.stroke.steps
     nopt = NewtonOptions(rtol=cfg.solver.rtol, max_iter=cfg.solver.max_iterations)
@@ -176,15 +162,14 @@ def _one_field(cfg, plate, space, problem, solver, E, edge, on_edge, force, tabl
     def record(stage, sign):
         def on_step(d, res):
             F = force(res.evaluation)
-            neg = _negatives(solver, problem)
+            neg = negative_eigenvalues_or_unknown(solver, problem)
             if neg > 0 and not unstable and stage == "stroke":
                 unstable.append(d)
                 log.warning("the stroke branch at %.4g MV/m is unstable from %.4g mm on (%d negative eigenvalues "
                             "of the tangent)", E / 1e6, d * 1e3, neg)
             forces = [q[1] for q in points]
             points.append((d, F, res.x))
-            table.append({"field_V_per_m": E, "stage": stage, "stroke_m": d, "force_N": F,
-                          "newton_iterations": res.iterations, "negative_eigenvalues": neg})
+            table.append(_row(E, stage, d, F, res.iterations, neg))
             bar.update(bar.share(min(abs(d) / cfg.stroke.to, 1.0), 1), f"{stage} {d * 1e3:.4g} mm, force {F * 1e3:.4g} mN")
             if sign > 0 and min(forces) < 0 and F > forces[-1]:
                 # the force rises with the stroke past the free stroke: the branch has
@@ -215,8 +200,8 @@ def _one_field(cfg, plate, space, problem, solver, E, edge, on_edge, force, tabl
                free_stroke_on_stable_branch=None if free is None else (first_unstable is None or free < first_unstable),
                _strokes=list(s_arr), _forces=list(f_arr), _released=([], []))
     if cfg.released_branch:
-        free_plate = _FreePlate(cfg, plate, space, edge)
-        info, curve = _released_branch(cfg, free_plate, problem, solver, E, on_edge, at, force, table, bar, nopt)
+        free_plate = _FreePlate(cfg, plate, tied.space, tied.edge)
+        info, curve = _released_branch(cfg, free_plate, tied, E, table, bar, nopt)
         out.update({f"released_{k}": v for k, v in info.items()}, _released=curve)
         if x_free is not None:
             rel = free_plate.release(problem, x_free, at(free), nopt)
@@ -254,7 +239,7 @@ class _FreePlate:
         return info
 
 
-def _released_branch(cfg, fp, problem, solver, E, on_edge, at, force, table, bar, nopt) -> dict:
+def _released_branch(cfg, fp, tied, E, table, bar, nopt) -> dict:
     """The tied problem's branch through the free actuator: ramp the field on the
     plate with the far edge free, tie the edge's midline to its mean u_z by
     blending each node's free value into the mean, then stroke from there toward
@@ -262,6 +247,8 @@ def _released_branch(cfg, fp, problem, solver, E, on_edge, at, force, table, bar
     Returns the branch's summary entries (m, N; reported as ``released_*``)
     and its curve (strokes, forces)."""
     free_problem, zero, edge = fp.problem, fp.zero, fp.edge
+    problem, solver, force, on_edge = tied.problem, tied.solver, tied.force, tied.on_edge
+    at = lambda d: tied.loads(E, d)
     st, why = _ramp(cfg, free_problem, fp.solver, E, zero, bar, "free ramp", 2)
     if st is None:
         return {"stop_reason": f"free field ramp failed: {why}"}, ([], [])
@@ -276,15 +263,13 @@ def _released_branch(cfg, fp, problem, solver, E, on_edge, at, force, table, bar
     F0 = force(problem.evaluate(x, at(d0), tangent=False))
     info["straightening_force_N"] = F0
     pts = [(d0, F0, x)]
-    table.append({"field_V_per_m": E, "stage": "released", "stroke_m": d0, "force_N": F0,
-                  "newton_iterations": 0, "negative_eigenvalues": _negatives(solver, problem)})
+    table.append(_row(E, "released", d0, F0, 0, negative_eigenvalues_or_unknown(solver, problem)))
     d_step = cfg.stroke.to / cfg.stroke.steps
 
     def on_step(d, res):
         F = force(res.evaluation)
         pts.append((d, F, res.x))
-        table.append({"field_V_per_m": E, "stage": "released", "stroke_m": d, "force_N": F,
-                      "newton_iterations": res.iterations, "negative_eigenvalues": _negatives(solver, problem)})
+        table.append(_row(E, "released", d, F, res.iterations, negative_eigenvalues_or_unknown(solver, problem)))
         bar.update(bar.share(1.0 - d / max(d0, 1e-30), 2), f"released {d * 1e3:.4g} mm, force {F * 1e3:.4g} mN")
         return "force turned negative" if d > d0 and F <= 0 else None
 
@@ -314,13 +299,6 @@ class _Bar(StepProgress):
         """Overall progress of ``fraction`` of part ``part`` (default: the current one)."""
         self._part = self._part if part is None else part
         return (self._part + min(max(fraction, 0.0), 1.0)) / self.parts
-
-
-def _negatives(solver, problem) -> int:
-    """Negative eigenvalues of the last factorized tangent (the last Newton
-    iteration's, next to the converged state); -1 when the solver cannot tell."""
-    n = negative_eigenvalues(solver, problem)
-    return -1 if n is None else n
 
 
 def _plots(folder, curves, results, released) -> None:

@@ -27,13 +27,12 @@ from pydantic import Field
 from ..config.base import Length, StrictModel
 from ..fem.problem import Loads
 from ..measure.curvature import plate_centreline_measures
-from ..solve.continuation import Continuation, LoadPath
+from ..results.plan_view import mirror_half, plan_map
 from ..solve.newton import NewtonOptions
 from ..solve.path import follow_path
-from ..solve.stability import negative_eigenvalues
-from .fe_common import continuation_options, equal_field_checkpoints, make_linear_solver, storage_is_upper
-from .plate import plate_problem
-from .tied_edge import edge_dofs, release_tie, zero_force_stroke
+from ..solve.stability import negative_eigenvalues_or_unknown
+from .fe_common import ramp_field
+from .tied_edge import release_tie, tied_plate, zero_force_stroke
 
 
 class SecondStateOptions(StrictModel):
@@ -57,25 +56,16 @@ def find_second_state(cfg, opts: SecondStateOptions, plate, space, problem, solv
     branch's rows (field, curvature, tip, negative eigenvalues) and its state
     at ``E`` (None when no second state was found)."""
     nopt = NewtonOptions(rtol=cfg.solver.rtol, max_iter=cfg.solver.max_iterations)
-    mult = 2.0 if plate.half else 1.0
-    _, _, tied = plate_problem(plate, cfg.materials, cfg.solver, symmetric=storage_is_upper(cfg.solver),
-                               supports=cfg.supports, extra_fixed=lambda sp_: edge_dofs(plate, sp_, "midline"))
-    tsolver = make_linear_solver(cfg.solver, tied)
-    edge = edge_dofs(plate, space, "midline")
-    on_edge = np.isin(tied.fixed, edge)
-    at = lambda d: Loads(s={"field": E**2}, prescribed=np.where(on_edge, d, 0.0))
-    force = lambda ev: -mult * float(ev.internal_force[edge].sum())
+    tp = tied_plate(cfg, plate)
+    tied, tsolver, force = tp.problem, tp.solver, tp.force
+    at = lambda d: tp.loads(E, d)
     out = {"field_V_per_m": E, "primary_tip_uz_m": primary_tip, "found": False}
     # 1. tied field ramp
-    path = LoadPath(Loads(s={"field": 0.0}, prescribed=at(0.0).prescribed), at(0.0))
-    cont = Continuation(tied, path, tsolver, continuation_options(cfg.solver, equal_field_checkpoints(opts.field_steps),
-                                                                  method="load"))
-    st = None
-    for st in cont.run():
-        if bar is not None:
-            bar.update(st.lam, f"second state: tied ramp {math.sqrt(st.lam) * E / 1e6:.4g} MV/m")
-    if st is None or st.lam < 1.0:
-        out["stop_reason"] = f"tied field ramp failed: {cont.stop_reason}"
+    show = None if bar is None else (
+        lambda st_: bar.update(st_.lam, f"second state: tied ramp {math.sqrt(st_.lam) * E / 1e6:.4g} MV/m"))
+    st, why = ramp_field(tied, tsolver, cfg.solver, E, tp.prescribed(0.0), opts.field_steps, show)
+    if st is None:
+        out["stop_reason"] = f"tied field ramp failed: {why}"
         return out, [], None
     out["tied_blocking_force_N"] = force(st.evaluation)
     # 2. stroke to zero net force
@@ -97,7 +87,7 @@ def find_second_state(cfg, opts: SecondStateOptions, plate, space, problem, solv
         return out, [], None
     out["tied_zero_force_stroke_m"] = d0
     # 3. release
-    x2, info = release_tie(problem, solver, tied, x0, at(d0), edge, nopt)
+    x2, info = release_tie(problem, solver, tied, x0, at(d0), tp.edge, nopt)
     out["release"] = info
     if x2 is None:
         out["stop_reason"] = "the release did not reach zero edge load"
@@ -112,8 +102,8 @@ def find_second_state(cfg, opts: SecondStateOptions, plate, space, problem, solv
     rows = [_row(E, m2, info["negative_eigenvalues"])]
 
     def on_field(q, res):
-        n = negative_eigenvalues(solver, problem)
-        rows.append(_row(math.sqrt(q), _measures(plate, space, problem, res.x), -1 if n is None else n))
+        rows.append(_row(math.sqrt(q), _measures(plate, space, problem, res.x),
+                         negative_eigenvalues_or_unknown(solver, problem)))
         if bar is not None:
             bar.update(1.0 - q / E**2, f"second state at {math.sqrt(q) / 1e6:.4g} MV/m")
         return None
@@ -146,22 +136,12 @@ def plot_two_states(path, plate, space, u1, u2, E: float) -> None:
     import matplotlib.pyplot as plt
 
     top = plate.boundary_vertices("top")
-    x, y = plate.mesh.p[0, top], plate.mesh.p[1, top]
     w1, w2 = space.vertex_displacement(u1)[top, 2], space.vertex_displacement(u2)[top, 2]
-    if plate.half:
-        x, y = np.concatenate([x, x]), np.concatenate([y, 2 * plate.centre_y - y])
-        w1, w2 = np.concatenate([w1, w1]), np.concatenate([w2, w2])
+    x, y, w1, w2 = mirror_half(plate, plate.mesh.p[0, top], plate.mesh.p[1, top], w1, w2)
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
     for ax, w, title in zip(axes, (w1, w2, w2 - w1), ("field-ramp state", "second state", "second - field-ramp")):
-        tc = ax.tricontourf(x * 1e3, y * 1e3, w * 1e3, levels=21, cmap="coolwarm" if "-" in title else "viridis")
-        fig.colorbar(tc, ax=ax, label="u_z (mm)")
-        for y0, y1 in plate.strips:
-            for yy in (y0, y1):
-                ax.axhline(yy * 1e3, color="k", lw=0.5, ls="--")
-        ax.set_aspect("equal")
-        ax.set_xlabel("x (mm)")
-        ax.set_ylabel("y (mm)")
-        ax.set_title(f"{title}, {E / 1e6:.4g} kV/mm", fontsize=9)
+        plan_map(fig, ax, plate, x, y, w * 1e3, label="u_z (mm)", title=f"{title}, {E / 1e6:.4g} kV/mm",
+                 cmap="coolwarm" if "-" in title else "viridis", strip_color="k", strip_width=0.5)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

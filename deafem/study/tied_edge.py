@@ -5,13 +5,16 @@ free plate."""
 from __future__ import annotations
 
 import logging
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..fem.problem import Loads
 from ..solve.newton import NewtonOptions, newton
 from ..solve.path import follow_path
-from ..solve.stability import negative_eigenvalues
+from ..solve.stability import negative_eigenvalues_or_unknown
+from .fe_common import add_stabilization, make_linear_solver, storage_is_upper
+from .plate import plate_problem
 
 _log = logging.getLogger(__name__)
 
@@ -26,6 +29,44 @@ def edge_dofs(plate, space, which: str = "face") -> np.ndarray:
         if not len(nodes):
             raise ValueError("no far-edge nodes at the laminate mid-thickness")
     return space.dofs_of(nodes, [2])
+
+
+@dataclass
+class TiedPlate:
+    """A plate study's plate with the u_z of its far edge (``edge`` DOFs) tied to
+    one prescribed stroke: space, problem and linear solver. ``mult`` doubles
+    the force of a half model."""
+
+    space: object
+    problem: object
+    solver: object
+    edge: np.ndarray
+    on_edge: np.ndarray     # which of problem.fixed are tied
+    mult: float
+
+    def prescribed(self, stroke: float) -> np.ndarray:
+        """Prescribed values (m): ``stroke`` on the tied DOFs, 0 on the others."""
+        return np.where(self.on_edge, stroke, 0.0)
+
+    def loads(self, E: float, stroke: float) -> Loads:
+        """Nominal field ``E`` (V/m) and the tie at ``stroke`` (m)."""
+        return Loads(s={"field": E**2}, prescribed=self.prescribed(stroke))
+
+    def force(self, ev) -> float:
+        """Summed tie reaction of an evaluation (N, whole plate, toward the tape side)."""
+        return -self.mult * float(ev.internal_force[self.edge].sum())
+
+
+def tied_plate(cfg, plate, which: str = "midline") -> TiedPlate:
+    """The :class:`TiedPlate` of a plate study ``cfg`` (materials, solver,
+    supports; viscous stabilization added when configured), the edge tied as
+    ``which`` (:func:`edge_dofs`)."""
+    space, _, problem = plate_problem(plate, cfg.materials, cfg.solver, symmetric=storage_is_upper(cfg.solver),
+                                      supports=cfg.supports, extra_fixed=lambda sp_: edge_dofs(plate, sp_, which))
+    add_stabilization(cfg.solver, problem)
+    edge = edge_dofs(plate, space, which)
+    return TiedPlate(space, problem, make_linear_solver(cfg.solver, problem), edge, np.isin(problem.fixed, edge),
+                     2.0 if plate.half else 1.0)
 
 
 def release_tie(free, free_solver, tied, x, loads: Loads, edge: np.ndarray, nopt):
@@ -51,8 +92,7 @@ def release_tie(free, free_solver, tied, x, loads: Loads, edge: np.ndarray, nopt
             "stop_reason": "reached zero edge load" if why is None else f"unloading stopped at load factor {t:.4g}: {why}"}
     if why is not None:
         return None, info
-    n = negative_eigenvalues(free_solver, free)
-    info["negative_eigenvalues"] = -1 if n is None else n
+    info["negative_eigenvalues"] = negative_eigenvalues_or_unknown(free_solver, free)
     return xe, info
 
 
