@@ -238,6 +238,11 @@ class SolverConfig(StrictModel):
     max_steps: int = Field(400, ge=1)
     bifurcation: Literal["switch", "primary", "stop"] = "switch"
     imperfection: Length | None = Field(None, gt=0, description="branch-switching perturbation amplitude (m)")
+    exact_stability: bool = Field(
+        True,
+        description="factorize every converged state's own tangent for its stability verdict and polish the state "
+        "by one Newton correction with it (false: the last Newton iterate's factorization, one fewer per step)",
+    )
     stabilization: StabilizationConfig | None = None
 
 

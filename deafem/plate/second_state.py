@@ -28,8 +28,8 @@ import numpy as np
 from ..fem.problem import Loads, Problem
 from ..measure.curvature import plate_centreline_measures
 from ..mesh import PlateMesh
+from ..solve.negative_modes import state_stability
 from ..solve.path import follow_path
-from ..solve.stability import negative_eigenvalues_or_unknown
 from .ramp import ramp_field
 from .setup import FIELD_CHANNEL, PlateSetup
 from .tied_edge import release_tie, tied_plate, zero_force_stroke
@@ -58,7 +58,14 @@ class SecondState:
     tip_uz_m, curvature_per_m : float or None
         The released state's tip deflection (m) and curvature (1/m).
     negative_eigenvalues : int or None
-        Of the tangent at the released state.
+        Physical negative eigenvalues of the tangent at the released state
+        (docs/formulation.md §3.7; spurious modes of the hybrid element excluded).
+    stability : dict or None
+        The released state's stability record
+        (:func:`~deafem.solve.negative_modes.state_stability`: all, physical and
+        spurious negative eigenvalues and the displacement-formulation cross-check).
+    primary_stability : dict or None
+        The same for the field-ramp state at the target field (when its state is given).
     lowest_field_V_per_m : float or None
         Where the second branch ends (its fold), following it down in the field.
     stable_to_lowest_field : bool or None
@@ -79,6 +86,8 @@ class SecondState:
     tip_uz_m: float | None = None
     curvature_per_m: float | None = None
     negative_eigenvalues: int | None = None
+    stability: dict | None = None
+    primary_stability: dict | None = None
     lowest_field_V_per_m: float | None = None
     stable_to_lowest_field: bool | None = None
     branch: list[dict] = field(default_factory=list, repr=False)
@@ -102,6 +111,8 @@ class SecondState:
             "tip_uz_m",
             "curvature_per_m",
             "negative_eigenvalues",
+            "stability",
+            "primary_stability",
             "lowest_field_V_per_m",
             "stable_to_lowest_field",
             "stop_reason",
@@ -121,6 +132,7 @@ def find_second_state(
     field_steps: int = 8,
     distinct: float = 0.01,
     progress=None,
+    primary_x: np.ndarray | None = None,
 ) -> SecondState:
     """Search for a second free state at the nominal field ``E`` (module docstring).
 
@@ -145,6 +157,8 @@ def find_second_state(
         Relative tip difference that makes the released state another one.
     progress : callable, optional
         ``progress(fraction, text)`` for a progress bar.
+    primary_x : numpy.ndarray, optional
+        The field-ramp state at ``E`` (its stability is then recorded too).
 
     Returns
     -------
@@ -156,6 +170,9 @@ def find_second_state(
     tied, tsolver, force = tp.problem, tp.solver, tp.force
     at = lambda d: tp.loads(E, d)
     out = SecondState(field_V_per_m=E, primary_tip_uz_m=primary_tip)
+    free_loads = lambda q: Loads(s={FIELD_CHANNEL: q})
+    if primary_x is not None:
+        out.primary_stability = state_stability(problem, primary_x, free_loads(E**2))
     # 1. tied field ramp
     show = (
         None
@@ -194,18 +211,18 @@ def find_second_state(
         return out
     m2 = _measures(plate, problem, x2)
     out.tip_uz_m, out.curvature_per_m = m2.tip_u_z, m2.curvature
-    out.negative_eigenvalues = info["negative_eigenvalues"]
+    out.stability = state_stability(problem, x2, free_loads(E**2))
+    out.negative_eigenvalues = out.stability["physical"]
     if abs(m2.tip_u_z - primary_tip) <= distinct * abs(primary_tip):
         out.stop_reason = "the released state is the field-ramp state: no second state this way"
         return out
     out.found, out.x = True, x2
     # 4. the second branch in the field, down to its end
-    rows = [_row(E, m2, info["negative_eigenvalues"])]
+    rows = [_row(E, m2, out.stability)]
 
     def on_field(q, res):
-        rows.append(
-            _row(math.sqrt(q), _measures(plate, problem, res.x), negative_eigenvalues_or_unknown(solver, problem))
-        )
+        stab = state_stability(problem, res.x, free_loads(q))
+        rows.append(_row(math.sqrt(q), _measures(plate, problem, res.x), stab))
         if progress is not None:
             progress(1.0 - q / E**2, f"second state at {math.sqrt(q) / 1e6:.4g} MV/m")
         return None
@@ -221,7 +238,7 @@ def find_second_state(
         if why is None
         else f"the second branch ends (fold) at {math.sqrt(q_end) / 1e6:.5g} MV/m"
     )
-    out.stable_to_lowest_field = all(r["negative_eigenvalues"] == 0 for r in rows)
+    out.stable_to_lowest_field = all(r["negative_eigenvalues"] == 0 for r in rows)  # physical counts
     return out
 
 
@@ -230,5 +247,14 @@ def _measures(plate, problem, x):
     return plate_centreline_measures(plate, problem.space.vertex_displacement(u))
 
 
-def _row(E, m, n) -> dict:
-    return {"field_V_per_m": E, "curvature_per_m": m.curvature, "tip_uz_m": m.tip_u_z, "negative_eigenvalues": n}
+def _row(E, m, stab: dict) -> dict:
+    """A branch row; ``negative_eigenvalues`` is the physical count (-1: unknown)."""
+    n, check = stab["physical"], stab["displacement_check_negative"]
+    return {
+        "field_V_per_m": E,
+        "curvature_per_m": m.curvature,
+        "tip_uz_m": m.tip_u_z,
+        "negative_eigenvalues": -1 if n is None else n,
+        "spurious_negative_eigenvalues": stab["spurious"],
+        "displacement_check_negative": -1 if check is None else check,
+    }

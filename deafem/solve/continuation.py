@@ -42,6 +42,10 @@ from .stability import trusted_negative_count
 
 log = logging.getLogger(__name__)
 
+#: the polishing correction of a converged state is kept only when it lowers the residual
+#: by this factor: a correction of a residual at the noise level is noise itself
+POLISH_GAIN = 0.1
+
 
 def equal_field_checkpoints(steps: int) -> list[float]:
     """Load factors ``lam = (k/n)^2`` of ``n`` equal field increments.
@@ -238,8 +242,9 @@ class ContinuationOptions:
         displacement change has jumped and is cut (0: test off).
     exact_stability : bool, optional
         Factorize every converged state's own tangent before its stability is
-        read (default False: the last Newton iterate's factorization, which next
-        to a critical point can miss a sign change; docs/formulation.md §3.7).
+        read, and polish the state by one Newton correction with it (default
+        True; False: the last Newton iterate's factorization, which next to a
+        critical point can miss a sign change; docs/formulation.md §3.7).
     classify_negative : bool, optional
         Classify negative eigenvalues of hybrid models into physical and
         spurious ones.
@@ -284,7 +289,7 @@ class ContinuationOptions:
     #: a load step whose Newton correction exceeds this fraction of the step's displacement
     #: change has jumped (snap-through): it is cut (0 switches the test off)
     jump_ratio: float = 0.5
-    exact_stability: bool = False
+    exact_stability: bool = True
     #: classify negative eigenvalues of hybrid models into physical and spurious
     #: ones (docs/formulation.md §3.7); verdicts use the physical count
     classify_negative: bool = True
@@ -554,6 +559,46 @@ class Continuation:
                 state.det_sign = self.solver.determinant_sign()
             self._fact_state = state
 
+    def _exact_state(self, state: State) -> None:
+        """Factorize the tangent of the converged ``state`` itself, read its stability
+        from that factorization, and polish the state by one Newton correction with
+        it: ``x <- x - K(x)^-1 R(x)``, kept when the residual falls tenfold (the polished
+        state's residual replaces the evaluation's; its tangent and condensed data
+        stay those of ``x``, which the correction moves by the size of the converged
+        error). Newton may stop at its round-off floor ``1e-13 F`` after one
+        iteration from an exact predictor; along a soft bending mode that floor is
+        loose, and the correction removes the error it leaves
+        (docs/formulation.md §3.7)."""
+        self._fact_state = None
+        self._factorized_at(state)
+        ev = state.evaluation
+        if ev.tangent is None:
+            return
+        try:
+            dx = self.problem.solve_increment(ev, self.solver, -ev.residual)
+        except Exception as exc:  # noqa: BLE001 - a singular tangent: keep the Newton state
+            log.debug("no polishing correction (%s)", exc)
+            return
+        if not np.all(np.isfinite(dx)):
+            return
+        x = state.x + dx
+        try:
+            ev_new = self.problem.evaluate(x, state.loads, tangent=False)
+        except FloatingPointError:
+            return
+        norm = self.problem.norm
+        if not norm(ev_new.residual) < POLISH_GAIN * norm(ev.residual):
+            # at the noise level the residual falls or rises by chance, and the correction
+            # would add the factorization's amplified round-off (e.g. break a mirror symmetry)
+            return
+        ev_new.tangent = ev.tangent
+        ev_new.condensed = ev.condensed
+        state.x = x
+        state.evaluation = ev_new
+        self.polished_states += 1
+
+    polished_states: int = 0
+
     def _converged_state(self, state: State) -> State:
         """Register a new converged state whose last Newton iteration factorized
         the tangent next to it (or, for zero iterations, nothing)."""
@@ -667,8 +712,7 @@ class Continuation:
                     # the stability of the converged state from its own tangent: the last Newton
                     # factorization (of the iterate before it) can miss a sign change next to a
                     # critical point; the same factorization then gives the next exact predictor
-                    self._fact_state = None
-                    self._factorized_at(new)
+                    self._exact_state(new)
                 old_s, new_s = self._stability(state), self._stability(new)
                 lost = (old_s[0] is not None and new_s[0] is not None and new_s[0] > old_s[0]) or (
                     old_s[0] is None and old_s[1] is not None and new_s[1] is not None and new_s[1] != old_s[1]
@@ -1025,8 +1069,7 @@ class Continuation:
                 )
             )
             if opt.exact_stability:
-                self._fact_state = None
-                self._factorized_at(new)
+                self._exact_state(new)
             t_prev = (new.x - state.x, new.lam - state.lam)
             history.append(new)
             prev, state = state, new

@@ -267,6 +267,47 @@ def classify_negative_modes(
     return verdict
 
 
+def state_stability(problem, x: np.ndarray, loads, *, ratio: float = CHECK_BULK_RATIO) -> dict:
+    """The stability record of one state for a report: the negative eigenvalues of
+    its tangent, classified (:func:`classify_negative_modes`), and the count of the
+    displacement-formulation cross-check at the same state computed always, also
+    when the hybrid tangent has none (a stable verdict then holds in both
+    formulations).
+
+    Parameters
+    ----------
+    problem : Problem
+        The discrete problem.
+    x : numpy.ndarray
+        A converged state.
+    loads : Loads
+        Its loads.
+    ratio : float
+        ``K_c / mu`` of the cross-check (dimensionless).
+
+    Returns
+    -------
+    dict
+        ``negative``, ``physical``, ``spurious`` (ints or None when no inertia is
+        available) and ``displacement_check_negative`` (int, or None without hybrid
+        regions or PARDISO).
+    """
+    tangent = problem.evaluate(x, loads, tangent=True).tangent
+    v = classify_negative_modes(problem, x, loads, tangent=tangent, ratio=ratio)
+    check = v.check_negative
+    if check is None and v.negative is not None and has_hybrid_regions(problem):
+        Kc = cross_check_tangent(problem, x, loads, tangent, ratio=ratio)
+        cs = PardisoSolver()
+        cs.factorize(Kc if problem.symmetric else sp.triu(Kc).tocsr())
+        check = trusted_negative_count(cs, _DisplacementOnly(problem)).negative
+    return {
+        "negative": v.negative,
+        "physical": v.physical,
+        "spurious": v.spurious,
+        "displacement_check_negative": check,
+    }
+
+
 def _diagonal_scale(K: sp.csr_matrix, n_u: int) -> float:
     d = np.abs(K.diagonal()[:n_u])
     return float(np.median(d[d > 0])) if np.any(d > 0) else 1.0

@@ -482,7 +482,9 @@ def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
                 plot_deformed_plate(path, plate, uv, title=f"{cfg.name or 'plate'}: {text}")
                 summary["pictures_3d"].append(f"plots/deformed_3d_{tag}.png")
     if cfg.second_state is not None and u_last is not None and rows[-1]["field_V_per_m"] > 0:
-        summary["second_state"] = _second_state(cfg, folder, plate, setup, problem, solver, u_last, rows, progress)
+        summary["second_state"] = _second_state(
+            cfg, folder, plate, setup, problem, solver, u_last, rows, progress, rec.last.x
+        )
     return summary
 
 
@@ -497,10 +499,17 @@ def _prestretch_summary(release, cfg) -> dict:
     }
 
 
-SECOND_COLUMNS = ["field_V_per_m", "curvature_per_m", "tip_uz_m", "negative_eigenvalues"]
+SECOND_COLUMNS = [
+    "field_V_per_m",
+    "curvature_per_m",
+    "tip_uz_m",
+    "negative_eigenvalues",
+    "spurious_negative_eigenvalues",
+    "displacement_check_negative",
+]
 
 
-def _second_state(cfg, folder, plate, setup, problem, solver, u_last, rows, progress) -> dict:
+def _second_state(cfg, folder, plate, setup, problem, solver, u_last, rows, progress, x_last) -> dict:
     """The second-state search at the final field; writes second_state.csv, the
     second state's VTU and ``plots/second_state.png``."""
     E = rows[-1]["field_V_per_m"]
@@ -517,6 +526,7 @@ def _second_state(cfg, folder, plate, setup, problem, solver, u_last, rows, prog
         field_steps=o.field_steps,
         distinct=o.distinct,
         progress=bar.update,
+        primary_x=x_last,
     )
     bar.close()
     out = res.summary()

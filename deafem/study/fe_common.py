@@ -44,6 +44,7 @@ def continuation_options(
         predictor=cfg.predictor,
         bifurcation=cfg.bifurcation,
         imperfection=cfg.imperfection,
+        exact_stability=cfg.exact_stability,
         newton=NewtonOptions(rtol=cfg.rtol, max_iter=cfg.max_iterations),
     )
 

@@ -47,6 +47,9 @@ def test_plane_strain_strip_has_one_state(tmp_path):
     assert s["release"]["stop_reason"] == "reached zero edge load"
     assert abs(s["tip_uz_m"] / s["primary_tip_uz_m"] - 1) < 1e-6
     assert s["tied_zero_force_stroke_m"] == pytest.approx(s["primary_tip_uz_m"], rel=1e-6)
+    # both states are stable in the hybrid and in the displacement formulation
+    for key in ("primary_stability", "stability"):
+        assert s[key] == {"negative": 0, "physical": 0, "spurious": 0, "displacement_check_negative": 0}
 
 
 def test_second_state_refuses_stabilization():
@@ -91,8 +94,11 @@ def test_one_strip_plate_is_bistable(tmp_path):
     )
     s = json.loads((out / "summary.json").read_text())["second_state"]
     assert s["found"] and s["negative_eigenvalues"] == 0 and s["stable_to_lowest_field"]
+    for key in ("primary_stability", "stability"):  # both states, classified and cross-checked
+        assert s[key]["physical"] == 0 and s[key]["displacement_check_negative"] == 0, s[key]
     assert s["tip_uz_m"] < 0.5 * s["primary_tip_uz_m"]
     assert 10e6 < s["lowest_field_V_per_m"] < 14e6 and "fold" in s["stop_reason"]
     rows = list(csv.DictReader((out / "second_state.csv").open()))
+    assert all(int(r["displacement_check_negative"]) == 0 for r in rows)
     assert len(rows) > 5 and min(float(r["field_V_per_m"]) for r in rows) == pytest.approx(s["lowest_field_V_per_m"])
     assert (out / "plots" / "second_state.png").exists() and list((out / "fields").glob("second_state_*.vtu"))
