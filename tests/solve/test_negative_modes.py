@@ -189,3 +189,20 @@ def test_state_stability_records_the_cross_check_also_for_a_stable_state():
     r = negative_modes.state_stability(block, xb, loads(0.64))
     assert r["negative"] >= 3 and r["physical"] == 0 and r["spurious"] == r["negative"]
     assert r["displacement_check_negative"] == 0
+
+
+@pytest.mark.parametrize("nx", [21, 41])
+def test_euler_column_verdicts_on_two_meshes(nx):
+    """The hybrid column's stability on its mesh and one refinement along it: stable at
+    0.95 P_Euler and one physical negative eigenvalue at 1.05 P_Euler (the discretized
+    critical load is 0.74 % / 0.40 % above Euler's), each reproduced by the displacement
+    cross-check."""
+    _, problem, _ = column(P_EULER, formulation="hybrid", nx=nx)
+    solver = make_solver("pardiso")
+    x = np.zeros(problem.n)
+    got = {}
+    for lam in (0.5, 0.95, 1.05):
+        x = newton(problem, Loads(traction=lam), x, solver, options=NewtonOptions(rtol=1e-10)).x
+        got[lam] = negative_modes.state_stability(problem, x, Loads(traction=lam))
+    assert got[0.95] == {"negative": 0, "physical": 0, "spurious": 0, "displacement_check_negative": 0}
+    assert got[1.05] == {"negative": 1, "physical": 1, "spurious": 0, "displacement_check_negative": 1}
