@@ -112,7 +112,7 @@ def _layout_dict(cfg: Config, c: Candidate) -> dict:
 
 def evaluation_study(cfg: Config, c: Candidate) -> dict:
     """The ``force_stroke`` study (dict, SI) that evaluates layout ``c``."""
-    d = cfg.model_dump(exclude={"optimise"}, exclude_none=True)
+    d = cfg.model_dump(exclude={"optimise"})  # not exclude_none: an explicit None edge_element_size is no default
     d["kind"] = "force_stroke"
     d["name"] = re.sub(r"[^A-Za-z0-9._+-]+", "_", f"{cfg.name or 'layout_optimisation'}-{c.label()}")[:128]
     d["plate"]["geometry"]["stiffeners"] = _layout_dict(cfg, c)

@@ -76,3 +76,18 @@ def test_layout_optimisation_config_errors():
         load_study({**STUDY, "optimise": {"count": [3, 1]}})
     with pytest.raises(ConfigError, match="unknown key"):
         load_study({**STUDY, "optimise": {"objectiv": "work"}})
+
+
+def test_evaluation_study_keeps_an_explicit_none():
+    """An explicit ``edge_element_size = None`` (no refinement) reaches the evaluated
+    layouts; dropped, they would silently run the default 0.4 mm refinement."""
+    from deafem.optimise.layout_search import Candidate
+    from deafem.study.layout_optimisation import evaluation_study
+
+    geo = {**STUDY["plate"]["geometry"], "edge_element_size": None}
+    cfg, _ = load_study({**STUDY, "plate": {"geometry": geo}})
+    d = evaluation_study(cfg, Candidate(count=1, width=2e-3, pitch=None))
+    assert "edge_element_size" in d["plate"]["geometry"] and d["plate"]["geometry"]["edge_element_size"] is None
+    sub, _ = load_study(d)
+    assert sub.plate.geometry.edge_element_size is None
+    assert sub.plate.geometry.element_size == cfg.plate.geometry.element_size
