@@ -53,12 +53,13 @@ import numpy as np
 from ..materials import Material
 from ..materials.kinematics import det_and_inv_transpose, outer, outer_crossed
 from ..materials.viscoelastic import ViscoelasticSolid
-from .kernel import pressure_basis, pressure_mass
+from ..threads import limit_blas_threads
+from .kernel import _pool, pressure_basis, pressure_mass
 from .space import HexSpace
 
 FORMULATIONS = ("displacement", "hybrid")
 
-CHUNK = 32  # elements per chunk: keeps the (chunk, nq, 81) tangent arrays small
+CHUNK = 32  # elements per chunk: keeps the (chunk, nq, 81) tangent arrays small (evaluated on the kernel's threads)
 
 
 @dataclass
@@ -80,7 +81,9 @@ class PotentialOutput:
     tangent: np.ndarray | None
 
 
-def coupling_tangent(F: np.ndarray, E0: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def coupling_tangent(
+    F: np.ndarray, E0: np.ndarray, eps: float, J: np.ndarray | None = None, H: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Nominal electric displacement and its derivatives for the ideal dielectric.
 
     Parameters
@@ -91,6 +94,10 @@ def coupling_tangent(F: np.ndarray, E0: np.ndarray, eps: float) -> tuple[np.ndar
         Nominal fields (V/m), shape (3, N).
     eps : float
         Permittivity (F/m).
+    J : numpy.ndarray or None
+        ``det F``, shape (N,) (computed with ``H`` if None).
+    H : numpy.ndarray or None
+        ``F^-T``, shape (3, 3, N).
 
     Returns
     -------
@@ -101,10 +108,11 @@ def coupling_tangent(F: np.ndarray, E0: np.ndarray, eps: float) -> tuple[np.ndar
     dD0_dE0 : numpy.ndarray
         ``eps J C^-1`` (F/m), shape (3, 3, N).
     """
-    J, H = det_and_inv_transpose(F)
-    e = np.einsum("iJ...,J...->i...", H, E0)  # true field
-    Cinv = np.einsum("mJ...,mK...->JK...", H, H)
-    g = np.einsum("JK...,K...->J...", Cinv, E0)  # C^-1 E0
+    if J is None or H is None:
+        J, H = det_and_inv_transpose(F)
+    e = (H * E0[None, :]).sum(axis=1)  # true field F^-T E0
+    Cinv = (H[:, :, None] * H[:, None, :]).sum(axis=0)
+    g = (H * e[:, None]).sum(axis=0)  # C^-1 E0 = F^-1 e
     D0 = eps * J * g
     B = H[:, None, :] * g[None, :, None] + e[:, None, None] * Cinv[None, :, :] - H[:, :, None] * g[None, None, :]
     return D0, eps * J * B, eps * J * Cinv
@@ -142,8 +150,13 @@ class PotentialKernel:
         self.elems = np.asarray(elems, dtype=np.int64)
         self.material = material
         self.eps = material.dielectric.eps if material.dielectric is not None else 0.0
-        self.G = space.G[self.elems]  # (ne, q, a, J)
-        self.w = space.w[self.elems]  # (ne, q)
+        limit_blas_threads()
+        # region-local copies of the gradient layouts (chunks are then views, not gathers)
+        e = self.elems
+        self.G, self.Gw, self.GT, self.GwT, self.GwTL = (
+            np.ascontiguousarray(a[e]) for a in (space.G, space.Gw, space.GT, space.GwT, space.GwTL)
+        )
+        self.w = np.ascontiguousarray(space.w[e])  # (ne, q)
         nb = space.nb
         self.nloc = 4 * nb
         if self.hybrid:
@@ -208,32 +221,39 @@ class PotentialKernel:
         ne, nb = len(self.elems), sp.nb
         res = np.empty((ne, self.nloc))
         Kt = np.empty((ne, self.nloc, self.nloc)) if tangent else None
-        energy = 0.0
         ue_all = u[sp.edofs[self.elems]].reshape(ne, nb, 3)
         pe_all = phi[sp.element_nodes[self.elems]]
-        for c0 in range(0, ne, CHUNK):
-            c1 = min(c0 + CHUNK, ne)
-            energy += self._chunk(c0, c1, ue_all[c0:c1], pe_all[c0:c1], res, Kt)
-        return PotentialOutput(energy=energy, residual=res, tangent=Kt)
+        chunks = [(c0, min(c0 + CHUNK, ne)) for c0 in range(0, ne, CHUNK)]
+        work = lambda c: self._chunk(c[0], c[1], ue_all[c[0] : c[1]], pe_all[c[0] : c[1]], res, Kt)
+        pool = _pool()
+        parts = list(pool.map(work, chunks)) if pool is not None and len(chunks) > 1 else [work(c) for c in chunks]
+        return PotentialOutput(energy=float(sum(parts)), residual=res, tangent=Kt)
 
     def _chunk(self, c0, c1, ue, pe, res, Kt) -> float:
+        """Evaluate elements ``c0:c1`` into ``res`` and ``Kt``; return their energy (J).
+
+        Every contraction over (quadrature point, gradient component) is a batched
+        matrix product with the space's precomputed gradient layouts
+        (``GwT[e, a, (q, J)]``, ``GT[e, a, (q, J)]``, ``GwTL[e, q, L, b]``).
+        """
         solid = self.material.solid
         diel = self.material.dielectric
         n = c1 - c0
         nb, nq = self.space.nb, self.space.nq
-        G = self.G[c0:c1]
+        nu = 3 * nb
+        G = self.G[c0:c1]  # (n, q, a, J)
         w = self.w[c0:c1]
-        F = np.einsum("eai,eqaJ->iJeq", ue, G)
-        for i in range(3):
-            F[i, i] += 1.0
-        E0 = -np.einsum("ea,eqaK->Keq", pe, G)
-        Ff = F.reshape(3, 3, n * nq)
-        E0f = E0.reshape(3, n * nq)
-        J, _ = det_and_inv_transpose(Ff)
+        Fb = np.matmul(ue.transpose(0, 2, 1)[:, None], G)  # (n, q, i, J)
+        Fb[..., 0, 0] += 1.0
+        Fb[..., 1, 1] += 1.0
+        Fb[..., 2, 2] += 1.0
+        Ff = Fb.transpose(2, 3, 0, 1).reshape(3, 3, n * nq)
+        E0f = -np.matmul(pe[:, None, None, :], G)[:, :, 0, :].transpose(2, 0, 1).reshape(3, n * nq)
+        J, H = det_and_inv_transpose(Ff)
         if np.any(J <= 0.0):
             raise FloatingPointError("non-positive Jacobian det F at a quadrature point")
         if self.hybrid:
-            psi, P, A, Kc = self._hybrid_solid(c0, c1, Ff, Kt is not None)
+            psi, P, A, Kc = self._hybrid_solid(c0, c1, Ff, J, H, Kt is not None)
         else:
             psi = solid.energy(Ff)
             P = solid.stress(Ff)
@@ -241,39 +261,48 @@ class PotentialKernel:
             Kc = None
         if diel is not None:
             psi = psi + diel.energy(Ff, E0f)
-            P = P + diel.stress(Ff, E0f)
-            D0, dP_dE0, dD_dE0 = coupling_tangent(Ff, E0f, self.eps)
+            P = P + diel.stress(Ff, E0f, J, H)
+            D0, dP_dE0, dD_dE0 = coupling_tangent(Ff, E0f, self.eps, J, H)
             if A is not None:
-                A = A + diel.tangent(Ff, E0f)
+                A = A + diel.tangent(Ff, E0f, J, H)
         energy = float(w.reshape(-1) @ psi)
-        sh = (n, nq)
-        Pw = P.reshape(3, 3, *sh) * w
-        res[c0:c1, : 3 * nb] = np.einsum("iJeq,eqaJ->eai", Pw, G).reshape(n, 3 * nb)
+        GwT = self.GwT[c0:c1]  # (n, a, q*J)
+        # r_u[e, a, i] = sum_(q, J) Gw[e, q, a, J] P[i, J, e, q]
+        Pb = P.reshape(3, 3, n, nq).transpose(2, 3, 1, 0).reshape(n, nq * 3, 3)
+        res[c0:c1, :nu] = np.matmul(GwT, Pb).reshape(n, nu)
         if diel is None:
-            res[c0:c1, 3 * nb :] = 0.0
+            res[c0:c1, nu:] = 0.0
         else:
-            Dw = D0.reshape(3, *sh) * w
-            res[c0:c1, 3 * nb :] = np.einsum("Keq,eqaK->ea", Dw, G)
+            Db = D0.reshape(3, n, nq).transpose(1, 2, 0).reshape(n, nq * 3, 1)
+            res[c0:c1, nu:] = np.matmul(GwT, Db)[:, :, 0]
         if Kt is None:
             return energy
-        Aw = A.reshape(3, 3, 3, 3, *sh) * w
-        GA = np.einsum("eqaJ,iJkLeq->eqaikL", G, Aw, optimize=True)
-        Kt[c0:c1, : 3 * nb, : 3 * nb] = np.einsum("eqaikL,eqbL->eaibk", GA, G, optimize=True).reshape(n, 3 * nb, 3 * nb)
+        GT = self.GT[c0:c1]  # (n, a, q*J)
+        GwTL = self.GwTL[c0:c1]  # (n, q, L, b)
+        # K_uu[e, (a, i), (b, k)] = sum_(q, J, L) G[a, J] A[i, J, k, L] Gw[b, L]
+        Ab = A.reshape(3, 3, 3, 3, n, nq).transpose(4, 5, 1, 0, 2, 3).reshape(n, nq, 27, 3)  # [(J, i, k), L]
+        V = np.matmul(Ab, GwTL).reshape(n, nq * 3, 9 * nb)  # [(q, J), (i, k, b)]
+        Kuu = np.matmul(GT, V).reshape(n, nb, 3, 3, nb).transpose(0, 1, 2, 4, 3).reshape(n, nu, nu)
         if Kc is not None:
-            Kt[c0:c1, : 3 * nb, : 3 * nb] += Kc
+            Kuu += Kc
+        Kt[c0:c1, :nu, :nu] = Kuu
         if diel is None:
-            Kt[c0:c1, : 3 * nb, 3 * nb :] = 0.0
-            Kt[c0:c1, 3 * nb :, :] = 0.0
+            Kt[c0:c1, :nu, nu:] = 0.0
+            Kt[c0:c1, nu:, :] = 0.0
             return energy
-        Bw = dP_dE0.reshape(3, 3, 3, *sh) * w
-        Kup = -np.einsum("eqaJ,iJKeq,eqbK->eaib", G, Bw, G, optimize=True).reshape(n, 3 * nb, nb)
-        Kt[c0:c1, : 3 * nb, 3 * nb :] = Kup
-        Kt[c0:c1, 3 * nb :, : 3 * nb] = Kup.transpose(0, 2, 1)
-        Cw = dD_dE0.reshape(3, 3, *sh) * w
-        Kt[c0:c1, 3 * nb :, 3 * nb :] = -np.einsum("eqaK,KLeq,eqbL->eab", G, Cw, G, optimize=True)
+        # K_uphi[e, (a, i), b] = -sum G[a, J] dP_iJ/dE0_K Gw[b, K]
+        Bb = dP_dE0.reshape(3, 3, 3, n, nq).transpose(3, 4, 1, 0, 2).reshape(n, nq, 9, 3)  # [(J, i), K]
+        V = np.matmul(Bb, GwTL).reshape(n, nq * 3, 3 * nb)  # [(q, J), (i, b)]
+        Kup = -np.matmul(GT, V).reshape(n, nu, nb)
+        Kt[c0:c1, :nu, nu:] = Kup
+        Kt[c0:c1, nu:, :nu] = Kup.transpose(0, 2, 1)
+        # K_phiphi[e, a, b] = -sum G[a, K] eps J C^-1_KL Gw[b, L]
+        Cb = dD_dE0.reshape(3, 3, n, nq).transpose(2, 3, 0, 1)  # (n, q, K, L)
+        V = np.matmul(Cb, GwTL).reshape(n, nq * 3, nb)
+        Kt[c0:c1, nu:, nu:] = -np.matmul(GT, V)
         return energy
 
-    def _hybrid_solid(self, c0, c1, F, tangent):
+    def _hybrid_solid(self, c0, c1, F, J, H, tangent):
         """Solid part of the hybrid form on elements ``c0:c1`` (flattened quadrature points).
 
         Returns the energy density whose weighted sum is ``int W_iso + K/2 g^T M^-1 g``
@@ -283,11 +312,10 @@ class PotentialKernel:
         """
         solid = self.material.solid
         n, nq, nb = c1 - c0, self.space.nq, self.space.nb
-        J, H = det_and_inv_transpose(F)
         w = self.w[c0:c1]
         Minv = self.Minv[c0:c1]
-        g = np.einsum("eq,qm->em", (J.reshape(n, nq) - 1.0) * w, self.Q)  # (n, npe), m^3
-        pe = solid.K * np.einsum("emn,en->em", Minv, g)  # Pa
+        g = ((J.reshape(n, nq) - 1.0) * w) @ self.Q  # (n, npe), m^3
+        pe = solid.K * np.matmul(Minv, g[:, :, None])[:, :, 0]  # Pa
         pv = (pe @ self.Q.T).reshape(-1)  # pressure at the points
         vol = 0.5 * np.sum(pe * g, axis=1)  # K/2 g M^-1 g per element, J
         # the condensed energy as a density spread so that sum_q w psi adds ``vol`` per element
@@ -296,9 +324,8 @@ class PotentialKernel:
         if not tangent:
             return psi, P, None, None
         A = solid.iso_tangent(F, J, H) + (pv * J) * (outer(H, H) - outer_crossed(H, H))
-        G = self.G[c0:c1]
-        JH = (J * H).reshape(3, 3, n, nq)
-        D = np.einsum("iJeq,eqaJ,eq->eqai", JH, G, w).reshape(n, nq, 3 * nb)  # w J H : grad N
-        B = np.einsum("qm,eqx->emx", self.Q, D)  # dg/du, m^2
-        Kc = solid.K * np.einsum("emx,emn,eny->exy", B, Minv, B)
+        JH = (J * H).reshape(3, 3, n, nq).transpose(2, 3, 1, 0)  # (n, q, J, i)
+        D = np.matmul(self.Gw[c0:c1], JH).reshape(n, nq, 3 * nb)  # w J H : grad N, [(a, i)]
+        B = np.matmul(self.Q.T, D)  # dg/du, (n, npe, 3 nb), m^2
+        Kc = solid.K * np.matmul(B.transpose(0, 2, 1), np.matmul(Minv, B))
         return psi, P, A, Kc
