@@ -29,11 +29,20 @@ SMALL = {
 }  # fmt: skip
 
 
-def test_small_plate_solved_next_to_imposed(tmp_path):
-    out = run_study(SMALL, tmp_path / "solved", progress=False)
-    summary = json.loads((out / "summary.json").read_text())
+def _run(cfg, folder):
+    out = run_study(cfg, folder, progress=False)
     with open(out / "data.csv") as fh:
-        rows = list(csv.DictReader(fh))
+        return json.loads((out / "summary.json").read_text()), list(csv.DictReader(fh))
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory):
+    """The small plate's solved run next to its imposed one (summary, rows)."""
+    return _run(SMALL, tmp_path_factory.mktemp("small") / "solved")
+
+
+def test_small_plate_solved_next_to_imposed(small_run):
+    summary, rows = small_run
     assert summary["stop_reason"] == "target reached" and len(rows) == 2
     assert summary["dofs"]["potential_unknowns"] > 0
     for r in rows:
@@ -112,3 +121,22 @@ def test_neighbouring_electrodes_at_different_voltages_interact(tmp_path):
     assert qa > EPS * 4e-3 * 1.8e-3 * 12e6  # fringing past its edges (measured 1.21 times)
     assert -0.2 * qa < qb < 0.0  # induced on the idle neighbour (measured -0.7 % of qa)
     assert float(last["curvature_per_m"]) > 0
+
+
+def test_fringing_share_of_the_curvature_difference(small_run, tmp_path):
+    """The electrode to the plate edge (no passive border, the same plate and mesh): the solved and
+    imposed curvatures then agree to 0.1 % (what is left is the non-uniform field across the bent tapes
+    and the covers), so on this plate the solved model's excess is the fringing into the border."""
+    geo = {**SMALL["plate"]["geometry"], "active_length": "6 mm", "active_width": "6 mm"}
+    _, rows_edge = _run({**SMALL, "plate": {"geometry": geo}}, tmp_path / "edge")
+    _, rows = small_run
+    assert len(rows_edge) == len(rows) == 2
+    for r, e in zip(rows, rows_edge):
+        assert float(e["field_V_per_m"]) == float(r["field_V_per_m"])
+        d_border, d_edge = float(r["curvature_difference_rel"]), float(e["curvature_difference_rel"])
+        assert d_border > 0.05  # measured +10.9 % and +10.2 %
+        assert abs(d_edge) < 0.01  # measured -0.002 % and +0.09 %
+        assert (d_border - d_edge) / d_border > 0.9  # the fringing share (measured 1.000 and 0.991)
+        # no border: the charge over the parallel-plate charge is the stretch of the capacitor alone
+        # (measured 0.7 % and 2.9 %), a fraction of the bordered plate's (14 % and 15 %)
+        assert 0.0 < float(e["charge_excess_fraction"]) < 0.25 * float(r["charge_excess_fraction"])
