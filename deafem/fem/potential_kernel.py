@@ -28,6 +28,13 @@ many negative eigenvalues as potential unknowns (a saddle point).
 
 Element-local layout: ``[u (node a, component i) -> 3 a + i, then phi (node a) -> 3 nb + a]``.
 
+Evaluation: every contraction over (quadrature point, gradient component) is a batched
+matrix product on the space's precomputed gradient layouts, as in :mod:`deafem.fem.kernel`,
+over element chunks run on that module's threads. For a neo-Hookean solid with a constant
+permittivity the displacement block is contracted from the half tangent ``S``
+(:func:`half_tangent`, ``dP/dF = S + S^T``) and symmetrized per element; other solids use
+their full tangents.
+
 Hybrid form (``formulation="hybrid"``, docs/formulation.md §3.10.2): the
 volumetric energy ``U(J)`` is replaced by the element-wise pressure of the
 hybrid element of :mod:`deafem.fem.kernel` (linear ``[1, xi, eta, zeta]`` on
@@ -50,7 +57,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..materials import Material
+from ..materials import Material, NeoHookean
 from ..materials.kinematics import det_and_inv_transpose, outer, outer_crossed
 from ..materials.viscoelastic import ViscoelasticSolid
 from ..threads import limit_blas_threads
@@ -118,6 +125,75 @@ def coupling_tangent(
     return D0, eps * J * B, eps * J * Cinv
 
 
+def half_tangent(
+    F: np.ndarray,
+    J: np.ndarray,
+    H: np.ndarray,
+    mu: float,
+    a_hh: np.ndarray,
+    a_hx: np.ndarray,
+    E0: np.ndarray | None,
+    eps: float,
+) -> np.ndarray:
+    """Half tangent ``S`` of neo-Hookean + volumetric + ideal-dielectric terms, ``dP/dF = S + S^T``.
+
+    ``S^T_iJkL = S_kLiJ`` (major transpose). The full tangent is the sum of
+    ``mu J^(-2/3) [II - 2/3 (F x H + H x F) + 2/9 I1 H x H + 1/3 I1 H [x] H]`` (isochoric),
+    ``a_hh H x H - a_hx H [x] H`` (volumetric) and
+    ``eps J [e g x H + H x e g - e g [x] H - H [x] e g - e C^-1 e - ee/2 (H x H - H [x] H)]``
+    (electric, ``e = F^-T E0``, ``g = C^-1 E0``; ``A [x] B`` is ``A_iL B_kJ``): every term is a
+    pair ``X + X^T`` or major-symmetric, so ``S`` holds two outer products where the tangent
+    needs ten. The tangent contraction is linear, so ``K(S + S^T) = K(S) + K(S)^T`` (element
+    matrices). The reference is :mod:`deafem.materials` (``solid.tangent`` plus
+    ``dielectric.tangent``); tests check ``S + S^T`` against it.
+
+    Parameters
+    ----------
+    F : numpy.ndarray
+        Deformation gradients, shape (3, 3, N).
+    J : numpy.ndarray
+        ``det F``, shape (N,).
+    H : numpy.ndarray
+        ``F^-T``, shape (3, 3, N).
+    mu : float
+        Shear modulus (Pa).
+    a_hh, a_hx : numpy.ndarray
+        Coefficients of ``H x H`` and (with a minus sign) of ``H [x] H`` of the volumetric term
+        (Pa), shape (N,): ``U'' J^2 + U' J`` and ``U' J``, or ``p J`` and ``p J`` for a pressure ``p``.
+    E0 : numpy.ndarray or None
+        Nominal fields (V/m), shape (3, N); None: no electric term.
+    eps : float
+        Permittivity (F/m).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``S`` in Pa, shape (3, 3, 3, 3, N), index order (i, J, k, L).
+    """
+    I1 = np.einsum("ij...,ij...->...", F, F)
+    c = mu * J ** (-2.0 / 3.0)
+    Z = (0.5 * (c * (2.0 / 9.0) * I1 + a_hh)) * H - (2.0 / 3.0) * c * F
+    Zx = (0.5 * (c * (1.0 / 3.0) * I1 - a_hx)) * H
+    kappa = None
+    if E0 is not None and eps:
+        e = (H * E0[None, :]).sum(axis=1)  # F^-T E0
+        g = (H * e[:, None]).sum(axis=0)  # C^-1 E0
+        ee = (e * e).sum(axis=0)
+        eg = e[:, None] * g[None, :]
+        kappa = eps * J
+        Z += (-0.25 * kappa * ee) * H + kappa * eg
+        Zx += (0.25 * kappa * ee) * H - kappa * eg
+    S = outer(H, Z)
+    S += outer_crossed(H, Zx)
+    for i in range(3):
+        for J_ in range(3):
+            S[i, J_, i, J_] += 0.5 * c
+    if kappa is not None:
+        Cinv = (H[:, :, None] * H[:, None, :]).sum(axis=0)
+        S -= (0.5 * kappa) * e[:, None, None, None] * Cinv[None, :, None, :] * e[None, None, :, None]
+    return S
+
+
 class PotentialKernel:
     """Evaluator of the u-phi formulation on elements ``elems`` of ``space``.
 
@@ -150,6 +226,9 @@ class PotentialKernel:
         self.elems = np.asarray(elems, dtype=np.int64)
         self.material = material
         self.eps = material.dielectric.eps if material.dielectric is not None else 0.0
+        diel = material.dielectric
+        #: neo-Hookean with a constant permittivity: the fused half tangent (:func:`half_tangent`)
+        self.fused = type(solid) is NeoHookean and (diel is None or not diel.stretch_dependent)
         limit_blas_threads()
         # region-local copies of the gradient layouts (chunks are then views, not gathers)
         e = self.elems
@@ -252,19 +331,26 @@ class PotentialKernel:
         J, H = det_and_inv_transpose(Ff)
         if np.any(J <= 0.0):
             raise FloatingPointError("non-positive Jacobian det F at a quadrature point")
+        fused = self.fused and Kt is not None
         if self.hybrid:
-            psi, P, A, Kc = self._hybrid_solid(c0, c1, Ff, J, H, Kt is not None)
+            psi, P, A, Kc, pv = self._hybrid_solid(c0, c1, Ff, J, H, Kt is not None and not fused, Kt is not None)
+            a_hh = a_hx = pv * J
         else:
             psi = solid.energy(Ff)
             P = solid.stress(Ff)
-            A = solid.tangent(Ff) if Kt is not None else None
+            A = solid.tangent(Ff) if Kt is not None and not fused else None
             Kc = None
+            if fused:
+                pv = solid.dU(J)
+                a_hh, a_hx = solid.d2U(J) * J * J + pv * J, pv * J
         if diel is not None:
             psi = psi + diel.energy(Ff, E0f)
             P = P + diel.stress(Ff, E0f, J, H)
             D0, dP_dE0, dD_dE0 = coupling_tangent(Ff, E0f, self.eps, J, H)
             if A is not None:
                 A = A + diel.tangent(Ff, E0f, J, H)
+        if fused:  # the half tangent S, dP/dF = S + S^T (major transpose)
+            A = half_tangent(Ff, J, H, solid.mu, a_hh, a_hx, E0f if diel is not None else None, self.eps)
         energy = float(w.reshape(-1) @ psi)
         GwT = self.GwT[c0:c1]  # (n, a, q*J)
         # r_u[e, a, i] = sum_(q, J) Gw[e, q, a, J] P[i, J, e, q]
@@ -283,6 +369,8 @@ class PotentialKernel:
         Ab = A.reshape(3, 3, 3, 3, n, nq).transpose(4, 5, 1, 0, 2, 3).reshape(n, nq, 27, 3)  # [(J, i, k), L]
         V = np.matmul(Ab, GwTL).reshape(n, nq * 3, 9 * nb)  # [(q, J), (i, k, b)]
         Kuu = np.matmul(GT, V).reshape(n, nb, 3, 3, nb).transpose(0, 1, 2, 4, 3).reshape(n, nu, nu)
+        if fused:  # K(S) + K(S)^T
+            Kuu = Kuu + Kuu.transpose(0, 2, 1)
         if Kc is not None:
             Kuu += Kc
         Kt[c0:c1, :nu, :nu] = Kuu
@@ -302,14 +390,16 @@ class PotentialKernel:
         Kt[c0:c1, nu:, nu:] = -np.matmul(GT, V)
         return energy
 
-    def _hybrid_solid(self, c0, c1, F, J, H, tangent):
+    def _hybrid_solid(self, c0, c1, F, J, H, tangent, condensed=None):
         """Solid part of the hybrid form on elements ``c0:c1`` (flattened quadrature points).
 
         Returns the energy density whose weighted sum is ``int W_iso + K/2 g^T M^-1 g``
         (the condensed volumetric energy spread over the element's points), the
-        stress ``P_iso + p J F^-T`` (Pa), its tangent at fixed pressure (Pa) and the
-        condensed element matrices ``K B^T M^-1 B`` (ne, 3 nb, 3 nb) in N/m.
+        stress ``P_iso + p J F^-T`` (Pa), its tangent at fixed pressure (Pa; None unless
+        ``tangent``), the condensed element matrices ``K B^T M^-1 B`` (ne, 3 nb, 3 nb) in
+        N/m (None unless ``condensed``, default ``tangent``) and the pressure at the points (Pa).
         """
+        condensed = tangent if condensed is None else condensed
         solid = self.material.solid
         n, nq, nb = c1 - c0, self.space.nq, self.space.nb
         w = self.w[c0:c1]
@@ -321,11 +411,11 @@ class PotentialKernel:
         # the condensed energy as a density spread so that sum_q w psi adds ``vol`` per element
         psi = solid.iso_energy(F) + np.repeat(vol / w.sum(axis=1), nq)
         P = solid.iso_stress(F, J, H) + (pv * J) * H
-        if not tangent:
-            return psi, P, None, None
-        A = solid.iso_tangent(F, J, H) + (pv * J) * (outer(H, H) - outer_crossed(H, H))
+        if not condensed:
+            return psi, P, None, None, pv
+        A = solid.iso_tangent(F, J, H) + (pv * J) * (outer(H, H) - outer_crossed(H, H)) if tangent else None
         JH = (J * H).reshape(3, 3, n, nq).transpose(2, 3, 1, 0)  # (n, q, J, i)
         D = np.matmul(self.Gw[c0:c1], JH).reshape(n, nq, 3 * nb)  # w J H : grad N, [(a, i)]
         B = np.matmul(self.Q.T, D)  # dg/du, (n, npe, 3 nb), m^2
         Kc = solid.K * np.matmul(B.transpose(0, 2, 1), np.matmul(Minv, B))
-        return psi, P, A, Kc
+        return psi, P, A, Kc, pv

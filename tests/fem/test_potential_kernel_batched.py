@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from fem_helpers import distorted_box
 
-from deafem.fem.potential_kernel import PotentialKernel, coupling_tangent
+from deafem.fem.potential_kernel import PotentialKernel, coupling_tangent, half_tangent
 from deafem.fem.space import HexSpace
 from deafem.materials import IdealDielectric, Material, MooneyRivlin, elastomer, tape
 from deafem.materials.kinematics import det_and_inv_transpose, outer, outer_crossed
@@ -109,3 +109,18 @@ def test_many_chunks_equal_the_reference(rng):
     assert out.energy == pytest.approx(energy, rel=1e-12)
     assert np.abs(out.residual - res).max() <= 1e-12 * np.abs(res).max()
     assert np.abs(out.tangent - K).max() <= 1e-12 * np.abs(K).max()
+
+
+def test_half_tangent_is_half_of_the_materials_tangent(rng):
+    """``S + S^T`` (major transpose) of the fused half tangent equals the solid's plus the ideal
+    dielectric's tangent of :mod:`deafem.materials`, with and without the field."""
+    mat = elastomer(3e4, K=3e7)
+    F = np.eye(3)[:, :, None] + 0.1 * rng.standard_normal((3, 3, 20))
+    E0 = FIELD * rng.standard_normal((3, 20))
+    J, H = det_and_inv_transpose(F)
+    pv = mat.solid.dU(J)
+    a_hh, a_hx = mat.solid.d2U(J) * J * J + pv * J, pv * J
+    for field in (None, E0):
+        S = half_tangent(F, J, H, mat.solid.mu, a_hh, a_hx, field, mat.dielectric.eps)
+        A = mat.solid.tangent(F) + (mat.dielectric.tangent(F, field) if field is not None else 0.0)
+        assert np.abs(S + S.transpose(2, 3, 0, 1, 4) - A).max() <= 1e-12 * np.abs(A).max()
