@@ -13,7 +13,8 @@ in FElupe in the same process, one after the other.
 
 The default formulation is ``displacement``: it is the problem the reference
 codes solved (tip 0.8788 mm). ``--formulation hybrid`` solves the same plate
-with the hybrid elements (less locking, a larger deflection).
+with the hybrid elements (less locking, a larger deflection). ``--kernel numpy``
+runs the NumPy element kernel instead of the compiled one (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ def run_deafem_benchmark(
     steps: int = 5,
     field: float = 20e6,
     rtol: float = 1e-8,
+    kernel: str | None = None,
 ) -> dict:
     """Solve the reference plate with deafem; return DOFs, iteration counts,
     per-iteration phase times (s) and the tip deflection (m)."""
@@ -57,7 +59,7 @@ def run_deafem_benchmark(
     ]
     clamp = space.facet_nodes(plate.boundaries["clamp"])
     lin = make_solver(solver)
-    problem = Problem(space, regions, space.dofs_of(clamp), symmetric=lin.storage == "upper")
+    problem = Problem(space, regions, space.dofs_of(clamp), symmetric=lin.storage == "upper", kernel=kernel)
     path = LoadPath(Loads(s={"field": 0.0}), Loads(s={"field": field**2}))
     opts = ContinuationOptions(
         method="load",
@@ -82,7 +84,7 @@ def run_deafem_benchmark(
     asm = sum(r.assembly_s for r in cont.records)
     sol = sum(r.factorization_s + r.solve_s for r in cont.records)
     return {
-        "code": f"deafem ({formulation}, {lin.name}, predictor {predictor})",
+        "code": f"deafem ({formulation}, {lin.name}, {problem.kernels[0].kernel_name} kernel)",
         "dofs": problem.n_sys,
         "elements": space.nel,
         "iterations_per_step": [s.iterations for s in states[1:]],
@@ -118,7 +120,11 @@ def main(args) -> int:
     """CLI entry of ``deafem bench``."""
     rows = [
         run_deafem_benchmark(
-            element=args.element, formulation=args.formulation, solver=args.solver, predictor=args.predictor
+            element=args.element,
+            formulation=args.formulation,
+            solver=args.solver,
+            predictor=args.predictor,
+            kernel=getattr(args, "kernel", None),
         )
     ]
     if args.vs == "felupe":

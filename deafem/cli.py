@@ -284,6 +284,12 @@ def build_parser() -> argparse.ArgumentParser:
         default="tangent",
         help="load-step predictor ('none' starts each step from the previous solution)",
     )
+    b.add_argument(
+        "--kernel",
+        choices=["numba", "numpy"],
+        default=None,
+        help="element kernel (default: numba, the compiled fused neo-Hookean loop, when it imports)",
+    )
     b.add_argument("--json", help="also write the results to this JSON file")
     b.add_argument(
         "--suite",

@@ -239,6 +239,9 @@ class SolverConfig(StrictModel):
     bifurcation: Literal["switch", "primary", "stop"] = "switch"
     imperfection: Length | None = Field(None, gt=0, description="branch-switching perturbation amplitude (m)")
     stabilization: StabilizationConfig | None = None
+    kernel: Literal["numba", "numpy"] = Field(
+        "numba", description="element kernel of neo-Hookean regions: compiled (numba) or NumPy"
+    )
 
 
 class OutputConfig(StrictModel):

@@ -25,6 +25,7 @@ energies J.
 
 from __future__ import annotations
 
+import importlib.util
 import math
 import os
 from concurrent.futures import ThreadPoolExecutor
@@ -37,6 +38,21 @@ from ..materials.kinematics import det_and_inv_transpose, outer, outer_crossed
 from ..materials.viscoelastic import ViscoelasticSolid
 from ..threads import limit_blas_threads
 from .space import HexSpace
+
+#: element kernels: the NumPy batched products, or the compiled loop of the fused material
+KERNELS = ("numpy", "numba")
+
+
+def default_kernel() -> str:
+    """The element kernel used when none is named: ``"numba"`` when numba imports, else ``"numpy"``.
+
+    Returns
+    -------
+    str
+        ``"numba"`` or ``"numpy"``.
+    """
+    return "numba" if importlib.util.find_spec("numba") is not None else "numpy"
+
 
 CHUNK = 48  # elements per chunk: keeps the (chunk, nq, 81) tangent in cache
 
@@ -170,12 +186,19 @@ class RegionKernel:
         Hybrid only: ``"local"`` (condensed per element; needs a finite ``K``),
         ``"global"`` (pressure coefficients are unknowns of a saddle-point
         system) or ``"auto"`` (default: local if ``K`` is finite, else global).
+    kernel : str or None, optional
+        ``"numpy"`` or ``"numba"`` (None, default: :func:`default_kernel`): the compiled loop of
+        :mod:`deafem.fem.kernel_numba` for a neo-Hookean solid with no or a
+        constant-permittivity dielectric (other materials keep the NumPy path;
+        :attr:`compiled` says which one a region takes).
 
     Raises
     ------
     ValueError
-        For an unknown formulation or pressure mode, or an infinite ``K`` with
-        the displacement formulation or local pressure.
+        For an unknown formulation, pressure mode or kernel, or an infinite ``K``
+        with the displacement formulation or local pressure.
+    ImportError
+        For ``kernel="numba"`` without numba installed.
     """
 
     def __init__(
@@ -187,6 +210,7 @@ class RegionKernel:
         formulation: str = "hybrid",
         direction=(0.0, 0.0, 1.0),
         pressure: str = "auto",
+        kernel: str | None = None,
     ):
         if formulation not in ("hybrid", "displacement"):
             raise ValueError(f"formulation must be 'hybrid' or 'displacement', got {formulation!r}")
@@ -218,6 +242,20 @@ class RegionKernel:
         self.generic_dielectric = self.active and material.dielectric.stretch_dependent
         #: the solid carries internal variables per quadrature point (viscoelastic branches)
         self.viscous = isinstance(material.solid, ViscoelasticSolid)
+        kernel = default_kernel() if kernel is None else kernel
+        if kernel not in KERNELS:
+            raise ValueError(f"kernel must be one of {KERNELS}, got {kernel!r}")
+        #: the kernel asked for (``"numpy"`` or ``"numba"``)
+        self.kernel_name = kernel
+        #: the region runs the compiled fused loop (``kernel="numba"`` and a fused material)
+        self.compiled = (
+            kernel == "numba"
+            and isinstance(material.solid, NeoHookean)
+            and not self.viscous
+            and not self.generic_dielectric
+        )
+        if self.compiled:
+            from . import kernel_numba  # noqa: F401 - numba imported (and compiled) at first use only
         nb = space.nb
         self.nloc = 3 * nb
         # region-local copies of the gradient layouts: chunks are then views, not gathers
@@ -301,6 +339,8 @@ class RegionKernel:
         FloatingPointError
             If ``det F <= 0`` at a quadrature point.
         """
+        if self.compiled:
+            return self._evaluate_compiled(u, s, p, tangent)
         sp = self.space
         ne = len(self.elems)
         nb, nloc = sp.nb, self.nloc
@@ -336,6 +376,44 @@ class RegionKernel:
             Bp=Bp,
             g=gv,
             history=out.get("hist"),
+        )
+
+    def _evaluate_compiled(self, u, s, p, tangent) -> RegionOutput:
+        """:meth:`evaluate` by the compiled loop of :mod:`deafem.fem.kernel_numba`."""
+        from .kernel_numba import fused_region
+
+        sp = self.space
+        ne = len(self.elems)
+        ue = u[sp.edofs[self.elems]].reshape(ne, sp.nb, 3)
+        solid = self.material.solid
+        hybrid = self.formulation == "hybrid"
+        out = fused_region(
+            ue,
+            self.G,
+            self.w,
+            self.gnorm,
+            mu=solid.mu,
+            K=solid.K,
+            mode=0 if not hybrid else (1 if self.local else 2),
+            eps=self.material.dielectric.eps if self.active else 0.0,
+            direction=self.direction,
+            s=s if self.active else 0.0,
+            tangent=tangent,
+            Q=self.Q if hybrid else None,
+            p=p if hybrid else None,
+            Minv=self.Minv if hybrid else None,
+            M=self.M if hybrid else None,
+            threads=THREADS,
+        )
+        return RegionOutput(
+            energy=out["energy"],
+            residual=out["res"],
+            residual_field=out["res_f"],
+            tangent=out["Kt"],
+            roundoff=out["rnd"],
+            energy_field=out["energy_field"],
+            Bp=out["Bp"],
+            g=out["gv"],
         )
 
     def _chunk(self, c0: int, c1: int, ue_all, s, p, tangent, out) -> tuple[float, float]:

@@ -215,6 +215,9 @@ class Problem:
     follower_loads : list, optional
         Follower loads (:class:`~deafem.fem.boundary.FollowerPressure`),
         scaled by ``Loads.traction``.
+    kernel : str or None, optional
+        Element kernel of the regions: ``"numpy"`` or ``"numba"`` (None, default:
+        numba when it imports; :class:`~deafem.fem.kernel.RegionKernel`).
 
     Raises
     ------
@@ -235,6 +238,7 @@ class Problem:
         dead_load: np.ndarray | None = None,
         symmetric: bool = True,
         follower_loads: list | None = None,
+        kernel: str | None = None,
     ):
         self.space = space
         self.regions = regions
@@ -246,7 +250,13 @@ class Problem:
             )
         self.kernels = [
             RegionKernel(
-                space, r.elements, r.material, formulation=r.formulation, direction=r.direction, pressure=r.pressure
+                space,
+                r.elements,
+                r.material,
+                formulation=r.formulation,
+                direction=r.direction,
+                pressure=r.pressure,
+                kernel=kernel,
             )
             for r in regions
         ]

@@ -73,6 +73,9 @@ class PlateSetup:
         ``"free"`` side faces, or ``"rollers"`` (``u_y = 0`` on them).
     linear_solver : str
         ``"auto"``, ``"pardiso"`` or ``"scipy"``.
+    kernel : str or None
+        Element kernel: ``"numba"``, ``"numpy"`` or None (numba when it imports);
+        see :class:`~deafem.fem.kernel.RegionKernel`.
     stabilization : Stabilization or None
         Viscous stabilization added to every problem built.
     continuation : ContinuationOptions
@@ -85,6 +88,7 @@ class PlateSetup:
     formulation: str = "hybrid"
     lateral: str = "free"
     linear_solver: str = "auto"
+    kernel: str | None = None
     stabilization: Stabilization | None = None
     continuation: ContinuationOptions = field(default_factory=ContinuationOptions)
 
@@ -130,6 +134,7 @@ class PlateSetup:
             lateral=self.lateral,
             symmetric=self.upper_storage,
             extra_fixed=extra_fixed,
+            kernel=self.kernel,
         )
         if self.stabilization is not None:
             from ..solve.stabilization import ViscousStabilization
@@ -171,6 +176,7 @@ def plate_problem(
     symmetric: bool = True,
     channel: str = FIELD_CHANNEL,
     extra_fixed: Callable[[HexSpace], np.ndarray] | None = None,
+    kernel: str | None = None,
 ) -> Problem:
     """The FE problem of a plate clamped on its ``clamp`` boundary (module docstring).
 
@@ -194,6 +200,8 @@ def plate_problem(
         electrodes, ``plate.electrode_channels``, name their own channels).
     extra_fixed : callable, optional
         ``extra_fixed(space)`` returns more DOFs to constrain.
+    kernel : str or None, optional
+        Element kernel (``"numba"``, ``"numpy"``; None: numba when it imports).
 
     Returns
     -------
@@ -230,7 +238,14 @@ def plate_problem(
         fixed.append(space.dofs_of(space.facet_nodes(plate.boundaries["side"]), [1]))
     if extra_fixed is not None:
         fixed.append(np.asarray(extra_fixed(space), dtype=np.int64))
-    return Problem(space, regions, np.unique(np.concatenate(fixed)), ties=strip_tie(plate, space), symmetric=symmetric)
+    return Problem(
+        space,
+        regions,
+        np.unique(np.concatenate(fixed)),
+        ties=strip_tie(plate, space),
+        symmetric=symmetric,
+        kernel=kernel,
+    )
 
 
 def strip_tie(plate: PlateMesh, space: HexSpace):

@@ -355,6 +355,7 @@ def plate_setup(cfg: PlateStudy, checkpoints: list[float] | None = None) -> Plat
         formulation=s.formulation,
         lateral=cfg.supports.lateral,
         linear_solver=s.linear_solver,
+        kernel=s.kernel,
         stabilization=stab,
         continuation=continuation_options(s, checkpoints or [1.0]),
     )
