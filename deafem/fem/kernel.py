@@ -403,7 +403,7 @@ class RegionKernel:
             p=p if hybrid else None,
             Minv=self.Minv if hybrid else None,
             M=self.M if hybrid else None,
-            threads=THREADS,
+            pool=_pool(),
         )
         return RegionOutput(
             energy=out["energy"],

@@ -4,7 +4,11 @@ The same quantities as the NumPy path of :class:`deafem.fem.kernel.RegionKernel`
 for a :class:`~deafem.materials.NeoHookean` solid with no or a constant-permittivity
 dielectric (docs/formulation.md §3.1-3.4, §3.6): energy, residual, its field
 derivative, the round-off magnitudes, the hybrid constraint data and the
-tangent, in one loop over elements (``prange``) and quadrature points.
+tangent, in one compiled loop over elements and quadrature points. The loop
+releases the GIL: :class:`~deafem.fem.kernel.RegionKernel` runs it on element
+chunks in its thread pool (dynamic scheduling, which a loaded machine needs:
+numba's static ``prange`` split waited for the slowest thread and was slower
+than the NumPy path there).
 
 The tangent is built from the structure of the neo-Hookean + dielectric
 tangent instead of the full 81-component ``dP/dF``: with, per node ``a`` and
@@ -32,7 +36,6 @@ from __future__ import annotations
 
 import numba
 import numpy as np
-from numba import prange
 
 __all__ = ["fused_region"]
 
@@ -40,14 +43,14 @@ __all__ = ["fused_region"]
 DISPLACEMENT, HYBRID_LOCAL, HYBRID_MIXED = 0, 1, 2
 
 
-@numba.njit(parallel=True, cache=True, nogil=True, fastmath={"contract"})
+@numba.njit(cache=True, nogil=True, fastmath={"contract"})
 def _element_loop(ue, G, w, gnorm, Q, pe, Minv, M, mu, K, mode, eps, N, s, want_tangent, out_res, out_resf,
                    out_rnd, out_K, out_B, out_g, out_energy, out_energy_f, out_bad):  # fmt: skip
     """Element loop (see :func:`fused_region`); compiled by numba."""
     ne, nq, nb, _ = G.shape
     npe = Q.shape[1]
     finite_K = np.isfinite(K)
-    for e in prange(ne):
+    for e in range(ne):
         F = np.empty((3, 3))
         cof = np.empty((3, 3))
         H = np.empty((3, 3))
@@ -309,7 +312,8 @@ def fused_region(
     p: np.ndarray | None = None,
     Minv: np.ndarray | None = None,
     M: np.ndarray | None = None,
-    threads: int = 1,
+    pool=None,
+    chunk: int = 128,
 ) -> dict:
     """Evaluate a fused neo-Hookean (+ constant-permittivity dielectric) region.
 
@@ -342,8 +346,11 @@ def fused_region(
         Hybrid only: carried pressure coefficients, Pa.
     Minv, M : numpy.ndarray, shape (ne, npe, npe), optional
         Hybrid only: inverse pressure mass (1/m^3) and pressure mass (m^3).
-    threads : int, optional
-        Threads sharing the element loop (at most numba's ``NUMBA_NUM_THREADS``); default 1.
+    pool : concurrent.futures.Executor or None, optional
+        Runs element chunks of ``chunk`` elements concurrently (the compiled loop
+        releases the GIL); None (default): one call in this thread.
+    chunk : int, optional
+        Elements per chunk given to ``pool``; default 128.
 
     Returns
     -------
@@ -377,12 +384,22 @@ def fused_region(
     bad = np.zeros(ne, dtype=np.bool_)
     # one compiled signature: every array C-contiguous
     ue, G, w, gnorm, Q, p, Minv, M = (np.ascontiguousarray(a, dtype=float) for a in (ue, G, w, gnorm, Q, p, Minv, M))
-    numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
-    _element_loop(
-        ue, G, w, gnorm, Q, p, Minv, M, float(mu), float(K), int(mode), float(eps),
-        np.asarray(direction, dtype=float), float(s), bool(tangent),
-        res, res_f, rnd, Kt, Bp, gv, energy, energy_f, bad,
-    )  # fmt: skip
+    direction = np.ascontiguousarray(direction, dtype=float)
+
+    def run(c):
+        a, b = c
+        Kc = Kt[a:b] if tangent else Kt
+        _element_loop(
+            ue[a:b], G[a:b], w[a:b], gnorm[a:b], Q, p[a:b], Minv[a:b], M[a:b], float(mu), float(K), int(mode),
+            float(eps), direction, float(s), bool(tangent),
+            res[a:b], res_f[a:b], rnd[a:b], Kc, Bp[a:b], gv[a:b], energy[a:b], energy_f[a:b], bad[a:b],
+        )  # fmt: skip
+
+    chunks = [(a, min(a + chunk, ne)) for a in range(0, ne, chunk)]
+    if pool is not None and len(chunks) > 1:
+        list(pool.map(run, chunks))
+    else:
+        run((0, ne))
     if bad.any():
         raise FloatingPointError("non-positive Jacobian det F at a quadrature point")
     return {
