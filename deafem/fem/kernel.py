@@ -254,8 +254,10 @@ class RegionKernel:
             and not self.viscous
             and not self.generic_dielectric
         )
-        if self.compiled:
-            from . import kernel_numba  # noqa: F401 - numba imported (and compiled) at first use only
+        if self.compiled:  # numba imported, and the loop compiled or loaded from its cache, here only
+            from .kernel_numba import compile_kernel
+
+            compile_kernel()
         nb = space.nb
         self.nloc = 3 * nb
         # region-local copies of the gradient layouts: chunks are then views, not gathers

@@ -34,10 +34,12 @@ Units: displacements m, stresses Pa, residuals N, tangents N/m, energies J.
 
 from __future__ import annotations
 
+import functools
+
 import numba
 import numpy as np
 
-__all__ = ["fused_region"]
+__all__ = ["fused_region", "compile_kernel"]
 
 #: volumetric modes of :func:`fused_region`
 DISPLACEMENT, HYBRID_LOCAL, HYBRID_MIXED = 0, 1, 2
@@ -412,3 +414,25 @@ def fused_region(
         "Bp": Bp if hybrid else None,
         "gv": gv if hybrid else None,
     }
+
+
+@functools.lru_cache(maxsize=1)
+def compile_kernel() -> float:
+    """Compile the element loop (or load it from numba's disk cache) once per process.
+
+    Called when a region that uses the compiled kernel is built, so that the
+    compilation (about 15-100 s the first time on a 2-core machine, 1-3 s to
+    load from the cache) is a set-up cost, not the first assembly's.
+
+    Returns
+    -------
+    float
+        Wall time this call took, s.
+    """
+    import time
+
+    t0 = time.perf_counter()
+    G = np.zeros((1, 1, 8, 3))
+    fused_region(np.zeros((1, 8, 3)), G, np.ones((1, 1)), np.zeros((1, 1, 8)), mu=1.0, K=1.0, mode=DISPLACEMENT,
+                 eps=0.0, direction=np.array([0.0, 0.0, 1.0]), s=0.0, tangent=True)  # fmt: skip
+    return time.perf_counter() - t0
