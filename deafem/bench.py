@@ -84,7 +84,7 @@ def run_deafem_benchmark(
     asm = sum(r.assembly_s for r in cont.records)
     sol = sum(r.factorization_s + r.solve_s for r in cont.records)
     return {
-        "code": f"deafem ({formulation}, {lin.name}, {problem.kernels[0].kernel_name} kernel)",
+        "code": f"deafem ({formulation}, {lin.name}, predictor {predictor}, {problem.kernels[0].kernel_name} kernel)",
         "dofs": problem.n_sys,
         "elements": space.nel,
         "iterations_per_step": [s.iterations for s in states[1:]],

@@ -27,7 +27,12 @@ def stretched_block(free_rotation=False):
         [space.dofs_of(left, (0,)), space.dofs_of(right, (0,)), space.dofs_of(origin)]
         + ([] if free_rotation else [space.dofs_of(above, (1,))])
     )
-    problem = Problem(space, [Region("all", np.arange(space.nel), Material(NeoHookean(3e4, 3e7)), "hybrid")], fixed)
+    # the NumPy kernel: with a free rotation the iteration follows the round-off of the singular
+    # tangent, and this scenario was built on that kernel's round-off (with the compiled kernel,
+    # equal to 1e-16, the zig-zag of the free-rotation case diverges instead)
+    problem = Problem(
+        space, [Region("all", np.arange(space.nel), Material(NeoHookean(3e4, 3e7)), "hybrid")], fixed, kernel="numpy"
+    )
     moving = np.searchsorted(problem.fixed, space.dofs_of(right, (0,)))
 
     def loads(stretch):
