@@ -244,6 +244,9 @@ class SolverConfig(StrictModel):
         "by one Newton correction with it (false: the last Newton iterate's factorization, one fewer per step)",
     )
     stabilization: StabilizationConfig | None = None
+    kernel: Literal["numba", "numpy"] = Field(
+        "numba", description="element kernel of neo-Hookean regions: compiled (numba) or NumPy"
+    )
 
 
 class OutputConfig(StrictModel):
