@@ -308,7 +308,12 @@ class PlateGeometry(StrictModel):
       per tape when resolved), ``stiffener_elements``: element layers through
       the thickness; the layer holding ``z_mid`` is split there;
     - ``model``: ``"auto"`` (half model on y = W/2 when the layout is mirror
-      symmetric, else full), ``"half"`` or ``"full"``.
+      symmetric, else full), ``"half"`` or ``"full"``;
+    - ``plan``: ``"structured"`` (the tensor grid; free-form stiffeners get their own
+      meshes, tied) or ``"outline"`` (an all-quadrilateral gmsh plan mesh whose edges
+      follow every stiffener outline, extruded through the same z lines, the
+      stiffeners conforming: :mod:`deafem.mesh.outline_plate`; uniform
+      ``element_size``, ``edge_element_size`` is not used).
     """
 
     length: PositiveLength = 25.0e-3
@@ -332,6 +337,12 @@ class PlateGeometry(StrictModel):
     active_elements: Annotated[int, Field(ge=1, le=MAX_LAYER_COUNT)] = 2
     stiffener_elements: Annotated[int, Field(ge=1, le=MAX_LAYER_COUNT)] = 2
     model: Literal["auto", "half", "full"] = "auto"
+    plan: Literal["structured", "outline"] = Field(
+        "structured",
+        description="plan mesh of the elastomer: 'structured' (tensor grid; free-form stiffeners meshed on their "
+        "own and tied) or 'outline' (gmsh quadrilaterals whose edges follow every stiffener outline, the "
+        "stiffeners conforming; docs/design-3d.md §1.2)",
+    )
 
     @model_validator(mode="after")
     def _fits(self):
@@ -517,7 +528,9 @@ def build_layered_plate(
 
     Free-form layouts (angled strips, ``kind = "shapes"``) mesh the elastomer
     alone and every stiffener on its own
-    (:func:`~deafem.mesh.tied_stiffeners.attach_stiffeners`), to be tied to it.
+    (:func:`~deafem.mesh.tied_stiffeners.attach_stiffeners`), to be tied to it;
+    ``plan = "outline"`` builds the outline-following mesh instead
+    (:func:`~deafem.mesh.outline_plate.build_outline_plate`, stiffeners conforming).
 
     Parameters
     ----------
@@ -541,6 +554,10 @@ def build_layered_plate(
         For an invalid geometry or more than :data:`MAX_ELEMENTS` hexahedra.
     """
     g = _as_geometry(geometry, overrides)
+    if g.plan == "outline":
+        from .outline_plate import build_outline_plate
+
+        return build_outline_plate(g, extra_lines)
     L, W = g.length, g.width
     tol = 1e-9 * max(L, W)
     strips = g.strip_list()
