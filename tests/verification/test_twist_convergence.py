@@ -3,7 +3,10 @@
 degrees tied on a 1-cell 10 x 10 mm plate at 5 kV/mm, three in-plane element sizes
 refined by 2 (the strip's own mesh refines with the elastomer's: its element size is the
 plate's). The observed order and the Richardson error of the default (middle) mesh are
-the measures; the target for the default mesh is 2 %."""
+the measures; the target for the default mesh is 2 %. The same on the outline-following
+plan (``plate.geometry.plan = "outline"``, the strip conforming: docs/verification.md
+§5.19), with the mirror symmetry of +-30 degree strips on coarse outline meshes as a fast
+check."""
 
 import json
 
