@@ -22,6 +22,8 @@ GEOMETRY = {
     "active_width": "8 mm",
     "cells": 1,
     "element_size": "3 mm",
+    "active_elements": 1,  # one element layer per layer: the exact state is linear through each
+    "stiffener_elements": 1,
     "edge_element_size": None,
     "plan": "outline",
 }
