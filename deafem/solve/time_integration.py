@@ -386,6 +386,7 @@ def integrate(
     x = np.array(x0, dtype=float)
     v = np.zeros(nu) if v0 is None else np.array(v0, dtype=float)
     t = 0.0
+
     def acceleration(R, v):
         """The acceleration of the equation of motion, ``M a = -(R + C v)``."""
         rhs = -(R + (Cuu @ v if Cuu is not None else 0.0))

@@ -39,7 +39,8 @@ class LinearSystem:
         r = self.K @ x - loads.traction * self.F
         if self.fail_above is not None and loads.dt > self.fail_above:
             r = np.full_like(r, np.nan)
-        return _Evaluation(r, sp.csr_matrix(self.K) if tangent else None, 0.5 * x @ self.K @ x - loads.traction * self.F @ x)
+        energy = 0.5 * x @ self.K @ x - loads.traction * self.F @ x
+        return _Evaluation(r, sp.csr_matrix(self.K) if tangent else None, energy)
 
     def norm(self, r):
         return float(np.linalg.norm(r))
