@@ -46,9 +46,12 @@ def _peaks(t, y):
 
 def test_massless_limit_is_the_quasi_static_creep_curve(verification):
     tau = 2.0
-    problem, space, dof = viscous_block(MU, ((3 * MU, tau),), load=2.0e3)  # 2 kPa dead load, strain ~ 1e-2
+    problem, space, dof = viscous_block(MU, ((3 * MU, tau),), load=2.0e3)  # 2 kPa dead load, axial strain ~ 6e-3 to 1.6e-2
     steps = TimeStepOptions(t_end=8.0, dt=0.25)
-    qs = [s for s in QuasiStaticTimeStepper(problem, {}, make_solver("pardiso", saddle_point=True), steps, base=Loads(traction=1.0)).run()]
+    stepper = QuasiStaticTimeStepper(
+        problem, {}, make_solver("pardiso", saddle_point=True), steps, base=Loads(traction=1.0)
+    )
+    qs = list(stepper.run())
     creep = {round(s.t, 9): problem.displacement(s.x, Loads(traction=1.0))[dof] for s in qs if s.dt > 0}
     problem.reset_history()
     M = mass_matrix(problem, 1e-9)  # no inertia to speak of
