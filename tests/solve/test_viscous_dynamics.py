@@ -46,7 +46,7 @@ def _peaks(t, y):
 
 def test_massless_limit_is_the_quasi_static_creep_curve(verification):
     tau = 2.0
-    problem, space, dof = viscous_block(MU, ((3 * MU, tau),), load=2.0e3)  # 2 kPa dead load, axial strain ~ 6e-3 to 1.6e-2
+    problem, space, dof = viscous_block(MU, ((3 * MU, tau),), load=2.0e3)  # 2 kPa: strain 0.6 % to 1.6 %
     steps = TimeStepOptions(t_end=8.0, dt=0.25)
     stepper = QuasiStaticTimeStepper(
         problem, {}, make_solver("pardiso", saddle_point=True), steps, base=Loads(traction=1.0)
