@@ -26,7 +26,8 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from ..config.base import StrictModel, Time
+from ..config.base import Length, StrictModel, Time
+from ..config.fe import ElastomerConfig, ViscoelasticElastomerConfig
 from ..errors import ConfigError, ConvergenceError
 from ..fem.mass import mass_matrix, total_mass
 from ..fem.problem import Loads
@@ -34,25 +35,62 @@ from ..measure.curvature import plate_centreline_measures
 from ..plotting import save, subplots
 from ..results.run_folder import RunFolder
 from ..solve.modes import natural_modes
-from ..solve.time_integration import GeneralizedAlpha, integrate, rayleigh_damping
+from ..solve.time_integration import AdaptiveSteps, GeneralizedAlpha, integrate, rayleigh_damping
 from .frequency_response import DampingConfig
 from .homogeneous_time import FieldHistoryConfig
 from .modal import DensityConfig
-from .plate_config import PlateStudy, plate_setup, study_plate
+from .plate_config import PlateMaterials, PlateStudy, plate_setup, study_plate
 
 
 class TimeStepping(StrictModel):
-    """Time span and step (s) and the generalized-alpha spectral radius ``rho_inf``."""
+    """Time span and step (s) and the generalized-alpha spectral radius ``rho_inf``; with
+    ``adaptive = true`` the steps follow the local error estimate (docs/dynamics.md §5.5):
+    ``error_tolerance`` (m) the displacement error allowed over the run, ``step`` the first
+    step, ``min_step`` and ``max_step`` (s) its bounds."""
 
     end: Time = Field(gt=0)
     step: Time = Field(gt=0)
     rho_inf: float = Field(0.8, ge=0, le=1)
+    adaptive: bool = False
+    error_tolerance: Length | None = Field(
+        None, gt=0, description="displacement error allowed over the run (m; adaptive steps)"
+    )
+    min_step: Time | None = Field(None, gt=0, description="smallest adaptive step (s; default 1e-6 end)")
+    max_step: Time | None = Field(None, gt=0, description="largest adaptive step (s; default end / 10)")
 
     @model_validator(mode="after")
     def _steps(self):
         if self.end / self.step > 100000:
             raise ValueError("time: more than 100000 steps")
+        if not self.adaptive and (self.error_tolerance, self.min_step, self.max_step) != (None, None, None):
+            raise ValueError("time: error_tolerance, min_step and max_step need adaptive = true")
+        if self.adaptive:
+            if self.error_tolerance is None:
+                raise ValueError("time.error_tolerance (m) is required with adaptive = true")
+            if self.end / self.bounds()[0] > 1e7:
+                raise ValueError("time.min_step: more than 1e7 steps of it would fit in the run")
+            lo, hi = self.bounds()
+            if lo > hi:
+                raise ValueError("time.min_step must not exceed time.max_step")
         return self
+
+    def bounds(self) -> tuple[float, float]:
+        """``(min_step, max_step)`` of adaptive steps, s (defaults filled in)."""
+        lo = self.min_step if self.min_step is not None else min(1e-6 * self.end, self.step)
+        hi = self.max_step if self.max_step is not None else max(self.step, self.end / 10)
+        return lo, hi
+
+    def adaptive_steps(self) -> AdaptiveSteps | None:
+        """The controls of :func:`~deafem.solve.time_integration.integrate` (None: constant steps)."""
+        if not self.adaptive:
+            return None
+        return AdaptiveSteps(self.error_tolerance, *self.bounds())
+
+
+class TimeResponseMaterials(PlateMaterials):
+    """Plate materials; the elastomer may be viscoelastic (``branches``, docs/dynamics.md §5.6)."""
+
+    elastomer: ElastomerConfig | ViscoelasticElastomerConfig = ElastomerConfig()
 
 
 class Config(PlateStudy):
@@ -62,6 +100,7 @@ class Config(PlateStudy):
     field: FieldHistoryConfig | None = None
     field_csv: str | None = Field(None, description="CSV with columns time_s, field_V_per_m")
     time: TimeStepping
+    materials: TimeResponseMaterials = Field(default_factory=TimeResponseMaterials)
     density: DensityConfig
     damping: DampingConfig = Field(default_factory=lambda: DampingConfig(ratio=0.05, proportional="mass"))
     output_plots: bool = True
@@ -111,12 +150,29 @@ def read_field_csv(path: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _field_of(cfg: Config):
-    """``E(t)`` (V/m); at ``t = 0`` the left limit: the plate is at rest before a step at 0."""
+    """``E(t)`` (V/m); at ``t = 0`` the left limit: the plate is at rest before a step at 0
+    (constant steps: the step acts from the first step on)."""
     if cfg.field is not None:
         h = cfg.field.history()
         return lambda s: h.field(s) if s > 0 else h.field_before(0.0)
     t, E = read_field_csv(cfg.field_csv)
     return lambda s: float(np.interp(s, t, E))
+
+
+def _history_of(cfg: Config):
+    """(``E(t)`` right-continuous, ``E`` just before ``t``, breakpoints in (0, end)) of the
+    field history (V/m, s): adaptive steps land on the breakpoints and a jump at ``t = 0``
+    acts at ``0+`` (the initial acceleration is that of the stepped load)."""
+    end = cfg.time.end
+    if cfg.field is not None:
+        h = cfg.field.history()
+        return h.field, h.field_before, [p for p in h.breakpoints(0.0, end) if p < end]
+    t, E = read_field_csv(cfg.field_csv)
+
+    def f(s):
+        return float(np.interp(s, t, E))
+
+    return f, f, [float(p) for p in t if 0 < p < end]
 
 
 def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
@@ -136,13 +192,22 @@ def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
         w = np.sqrt(modes.omega2)
     alpha, beta = cfg.damping.coefficients(w)
     C = rayleigh_damping(M, K0, alpha, beta)
-    E_of = _field_of(cfg)
+    adaptive = cfg.time.adaptive_steps()
+    if adaptive is None:
+        E_of = _field_of(cfg)
+        E_before, marks = E_of, ()
+    else:
+        E_of, E_before, marks = _history_of(cfg)
     space = problem.space
 
     def loads(t):
         return Loads(s={c: E_of(t) ** 2 for c in channels})
 
+    def loads_before(t):
+        return Loads(s={c: E_before(t) ** 2 for c in channels})
+
     cols = ["time_s", "field_V_per_m", "tip_deflection_m", "end_rotation_rad", "kinetic_energy_J", "iterations"]
+    cols += ["step_s", "error_estimate_m", "rejected_steps"]
     table = folder.table("data.csv", cols)
     rows = []
     stop = "reached the end time"
@@ -157,9 +222,13 @@ def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
             scheme=GeneralizedAlpha(cfg.time.rho_inf),
             damping=C,
             solver=setup.solver(problem),
+            adaptive=adaptive,
+            breakpoints=marks,
+            loads_before=loads_before,
         ):
             cm = plate_centreline_measures(plate, space.vertex_displacement(problem.displacement(st.x, st.loads)))
-            row = [st.t, E_of(st.t), cm.tip_u_z, cm.angle, st.kinetic, st.iterations]
+            h = st.t - rows[-1][0] if rows else 0.0
+            row = [st.t, E_of(st.t), cm.tip_u_z, cm.angle, st.kinetic, st.iterations, h, st.error, st.rejected]
             table.append(row)
             rows.append(row)
     except ConvergenceError as exc:  # a step that does not converge ends the run with what it has
@@ -189,5 +258,19 @@ def run(cfg: Config, folder: RunFolder, *, progress: bool = True) -> dict:
         "mass_kg": (2.0 if plate.half else 1.0) * total_mass(problem, densities),
         "dofs": problem.n_sys,
         "half_model": plate.half,
-        "time_per_step_note": f"{math.ceil(cfg.time.end / cfg.time.step)} steps of {cfg.time.step:g} s",
+        "time_per_step_note": (
+            f"{math.ceil(cfg.time.end / cfg.time.step)} steps of {cfg.time.step:g} s"
+            if adaptive is None
+            else f"{len(rows) - 1} adaptive steps of {R[1:, 6].min() if len(R) > 1 else 0:.3g} to {R[:, 6].max():.3g} s"
+        ),
+        "adaptive": None
+        if adaptive is None
+        else {
+            "error_tolerance_m": adaptive.tolerance,
+            "min_step_s": adaptive.min_step,
+            "max_step_s": adaptive.max_step,
+            "rejected_steps": int(R[:, 8].sum()),
+            "breakpoints_s": list(marks),
+        },
+        "viscoelastic": bool(problem.history),
     }

@@ -104,3 +104,37 @@ def test_default_damping_is_mass_proportional():
     assert d.proportional == "mass" and d.ratio == 0.05
     with pytest.raises(ValueError, match="proportional"):
         DampingConfig(alpha=1.0, proportional="mass")
+
+
+def test_adaptive_steps_land_on_the_ramp_and_meet_the_checks(tmp_path):
+    time = {"end": "0.04 s", "step": "1 ms", "rho_inf": 0.8, "adaptive": True, "error_tolerance": "20 um"}
+    field = {"shape": "ramp", "amplitude": "5 kV/mm", "start": "0.01 s", "rise_time": "10 ms"}
+    out = run_study(strip(field=field, time=time), tmp_path / "adaptive", progress=False)
+    s = json.loads((out / "summary.json").read_text())
+    d = rows(out)
+    assert s["stop_reason"] == "reached the end time" and d["time_s"][-1] == 0.04
+    assert 0.01 in list(d["time_s"]) and 0.02 in list(d["time_s"]) and s["adaptive"]["breakpoints_s"] == [0.01, 0.02]
+    i = list(d["time_s"]).index(0.01)
+    assert d["field_V_per_m"][i] == 0.0 and d["tip_deflection_m"][i] == 0.0  # at rest until the onset
+    steps = d["step_s"][1:]
+    assert steps[:i].max() > 3 * steps[i:].min()  # long at rest, shorter once it moves
+    assert np.all(d["error_estimate_m"][1:] <= 20e-6 * steps / 0.04 * (1 + 1e-9))
+    assert d["tip_deflection_m"][-1] > 0 and not s["viscoelastic"]
+    for bad in ({"adaptive": False, "error_tolerance": "1 um"}, {"adaptive": True}):
+        with pytest.raises(ConfigError):
+            load_study(strip(time={"end": "0.06 s", "step": "1 ms", **bad}))
+
+
+def test_viscoelastic_elastomer_relaxes_under_a_held_field(tmp_path):
+    """Instantaneous modulus 60 kPa relaxing to 30 kPa with tau = 2 ms: after 0.03 s the
+    viscoelastic strip bends further than the elastic one of the instantaneous modulus."""
+    time = {"end": "0.03 s", "step": "1 ms", "rho_inf": 0.8, "adaptive": True, "error_tolerance": "50 um"}
+    field = {"shape": "ramp", "amplitude": "5 kV/mm", "rise_time": "10 ms"}
+    elastomer = {"mu": "30 kPa", "branches": [{"mu": "30 kPa", "tau": "2 ms"}]}
+    tips = {}
+    for name, el in (("viscous", elastomer), ("instant", {"mu": "60 kPa"})):
+        out = run_study(strip(field=field, time=time, materials={"elastomer": el}), tmp_path / name, progress=False)
+        s = json.loads((out / "summary.json").read_text())
+        assert s["stop_reason"] == "reached the end time" and s["viscoelastic"] == (name == "viscous")
+        tips[name] = rows(out)["tip_deflection_m"][-1]
+    assert tips["viscous"] > 1.02 * tips["instant"] > 0  # measured 1.036 (the tape carries most of the bending)
