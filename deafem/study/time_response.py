@@ -12,8 +12,13 @@ Damping: Rayleigh, ``[damping]`` as in ``frequency_response`` (a ratio at two
 modes of the unloaded plate, or ``alpha`` and ``beta``), ``C = alpha M + beta
 K_0`` with ``K_0`` the tangent of the undeformed plate. Outputs: data.csv
 (``time_s``, ``field_V_per_m``, ``tip_deflection_m``, ``end_rotation_rad``,
-``kinetic_energy_J``, ``iterations``), summary.json (final and peak values),
-``plots/time_response.png``.
+``kinetic_energy_J``, ``iterations``, ``step_s``, ``error_estimate_m``,
+``rejected_steps``), summary.json (final and peak values), ``plots/time_response.png``.
+``[time] adaptive = true`` chooses the steps by the local error estimate
+(``error_tolerance`` in m over the run, ``min_step``, ``max_step`` in s) and lands them on
+the history's breakpoints (docs/dynamics.md §5.5); a viscoelastic elastomer
+(``materials.elastomer.branches``) carries its internal variables through the steps
+(docs/dynamics.md §5.6).
 """
 
 from __future__ import annotations
@@ -27,7 +32,8 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from ..config.base import Length, StrictModel, Time
-from ..config.fe import ElastomerConfig, ViscoelasticElastomerConfig
+from ..config.fe import ElastomerConfig, MaxwellBranchConfig, ViscoelasticElastomerConfig
+from ..materials import Material
 from ..errors import ConfigError, ConvergenceError
 from ..fem.mass import mass_matrix, total_mass
 from ..fem.problem import Loads
@@ -87,10 +93,30 @@ class TimeStepping(StrictModel):
         return AdaptiveSteps(self.error_tolerance, *self.bounds())
 
 
+class DynamicElastomerConfig(ElastomerConfig):
+    """The plate elastomer, optionally viscoelastic: with Maxwell ``branches`` ``mu`` is the
+    equilibrium (relaxed) modulus and the branches add their springs and dashpots
+    (docs/formulation.md §3.9, docs/dynamics.md §5.6)."""
+
+    branches: list[MaxwellBranchConfig] | None = Field(
+        None,
+        min_length=1,
+        max_length=20,
+        description="Maxwell branches [{mu = ..., tau = ...}, ...]: spring modulus (Pa) and relaxation time (s)",
+    )
+
+    def material(self, name: str = "elastomer") -> Material:
+        """The elastic or viscoelastic :class:`~deafem.materials.Material` this block describes."""
+        if self.branches is None:
+            return super().material(name)
+        data = self.model_dump()
+        return ViscoelasticElastomerConfig.model_validate(data).material(name)
+
+
 class TimeResponseMaterials(PlateMaterials):
     """Plate materials; the elastomer may be viscoelastic (``branches``, docs/dynamics.md §5.6)."""
 
-    elastomer: ElastomerConfig | ViscoelasticElastomerConfig = ElastomerConfig()
+    elastomer: DynamicElastomerConfig = DynamicElastomerConfig()
 
 
 class Config(PlateStudy):
