@@ -33,10 +33,10 @@ from pydantic import Field, model_validator
 
 from ..config.base import Length, StrictModel, Time
 from ..config.fe import ElastomerConfig, MaxwellBranchConfig, ViscoelasticElastomerConfig
-from ..materials import Material
 from ..errors import ConfigError, ConvergenceError
 from ..fem.mass import mass_matrix, total_mass
 from ..fem.problem import Loads
+from ..materials import Material
 from ..measure.curvature import plate_centreline_measures
 from ..plotting import save, subplots
 from ..results.run_folder import RunFolder
