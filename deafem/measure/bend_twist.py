@@ -232,8 +232,50 @@ def surface_vertices(plate, surface: str = "mid") -> np.ndarray:
     return el[np.abs(z - level) <= 1e-9 * plate.thickness]
 
 
+def grid_samples(reference_xy, current, window_box, n: int):
+    """The current positions of a surface sampled on a regular ``n`` x ``n`` grid of
+    reference points over ``window_box``, interpolated linearly (Delaunay triangles of
+    the reference points) from the given points: a sampling that does not depend on
+    where the mesh has its vertices.
+
+    Parameters
+    ----------
+    reference_xy : array_like
+        Reference plan coordinates (m, 2) of the surface points, m.
+    current : array_like
+        Their current positions (m, 3), m.
+    window_box : tuple
+        ``((x0, x1), (y0, y1))`` of the grid, m.
+    n : int
+        Grid points per direction (>= 3).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        Grid reference points (n*n, 2) and their interpolated current positions (n*n, 3), m.
+    """
+    from scipy.interpolate import LinearNDInterpolator
+
+    if n < 3:
+        raise ValueError(f"a sampling grid needs at least 3 points per direction, got {n}")
+    X = np.asarray(reference_xy, dtype=float)
+    (x0, x1), (y0, y1) = window_box
+    gx, gy = np.meshgrid(np.linspace(x0, x1, n), np.linspace(y0, y1, n), indexing="ij")
+    G = np.column_stack([gx.ravel(), gy.ravel()])
+    values = LinearNDInterpolator(X, np.asarray(current, dtype=float))(G)
+    if not np.all(np.isfinite(values)):
+        raise ValueError("the sampling grid reaches outside the surface's points")
+    return G, values
+
+
 def plate_surface_curvature(
-    plate, vertex_displacement, window=((0.25, 0.75), (0.25, 0.75)), surface: str = "mid", degree: int = 2
+    plate,
+    vertex_displacement,
+    window=((0.25, 0.75), (0.25, 0.75)),
+    surface: str = "mid",
+    degree: int = 2,
+    sampling: str = "vertices",
+    grid_points: int = 81,
 ) -> SurfaceCurvature:
     """:func:`fit_surface_curvature` of a plate over a window of its plan.
 
@@ -250,11 +292,20 @@ def plate_surface_curvature(
         ``"mid"`` or ``"top"`` (:func:`surface_vertices`).
     degree : int
         Degree of the fit.
+    sampling : str
+        ``"vertices"``: fit the mesh vertices in the window, each with equal weight (a
+        mesh refined in places weighs those places more); ``"grid"``: fit the surface
+        interpolated onto a regular ``grid_points`` x ``grid_points`` grid over the
+        window (:func:`grid_samples`), the same sampling on every mesh.
+    grid_points : int
+        Points per direction of the ``"grid"`` sampling.
 
     Returns
     -------
     SurfaceCurvature
     """
+    if sampling not in ("vertices", "grid"):
+        raise ValueError(f"sampling must be 'vertices' or 'grid', got {sampling!r}")
     u = np.asarray(vertex_displacement, dtype=float)
     X, x = _full_plate_points(plate, surface_vertices(plate, surface), u)
     (fx0, fx1), (fy0, fy1) = window
@@ -269,6 +320,10 @@ def plate_surface_curvature(
         in_y[:] = True
     sel = in_x & in_y
     centre = (0.5 * (fx0 + fx1) * L, 0.5 * (fy0 + fy1) * W)
+    if sampling == "grid":
+        box = tuple((float(X[sel, k].min()), float(X[sel, k].max())) for k in (0, 1))
+        G, g = grid_samples(X[:, :2], x, box, grid_points)
+        return fit_surface_curvature(G, g, centre, degree)
     return fit_surface_curvature(X[sel, :2], x[sel], centre, degree)
 
 

@@ -103,6 +103,12 @@ class SurfaceMeasure(StrictModel):
     window_y: tuple[float, float] = Field((0.25, 0.75), description="fit window across, fractions of the width")
     surface: Literal["mid", "top"] = Field("mid", description="mid-thickness plane or top face of the elastomer")
     degree: int = Field(2, ge=2, le=6, description="total degree of the fitted polynomial surface")
+    sampling: Literal["vertices", "grid"] = Field(
+        "vertices",
+        description="fit the mesh vertices in the window (equal weights) or the surface interpolated onto a regular "
+        "grid over the window (the same sampling on every mesh: for mesh convergence)",
+    )
+    grid_points: int = Field(81, ge=3, le=401, description="points per direction of the grid sampling")
 
     @model_validator(mode="after")
     def _window(self):
@@ -228,7 +234,15 @@ def bend_twist_row(plate, uv, measure: SurfaceMeasure) -> dict:
     dict
         Column -> value.
     """
-    c = plate_surface_curvature(plate, uv, (measure.window_x, measure.window_y), measure.surface, measure.degree)
+    c = plate_surface_curvature(
+        plate,
+        uv,
+        (measure.window_x, measure.window_y),
+        measure.surface,
+        measure.degree,
+        sampling=measure.sampling,
+        grid_points=measure.grid_points,
+    )
     e = plate_edge_pose(plate, uv)
     return {
         "kappa_x_per_m": c.kappa_x,

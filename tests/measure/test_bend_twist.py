@@ -73,3 +73,32 @@ def test_edge_pose_of_a_rotated_edge():
     pose = edge_pose(pt(-5e-3, 0.0), pt(5e-3, 0.0), pt(0.0, -1e-4), pt(0.0, 1e-4))
     assert (pose.yaw, pose.pitch, pose.roll) == pytest.approx((0.2, -0.5, 0.3), abs=1e-12)
     assert pose.position == pytest.approx(tuple(shift), abs=1e-15)
+
+
+def test_grid_sampling_makes_the_fit_independent_of_where_the_vertices_lie():
+    """A twisted, non-quadratic surface w = k X Y + c X^4 / (4 s^2) (its quartic term
+    biases a quadratic fit by where the points lie) sampled at the vertices of a uniform
+    and of a strongly graded grid: the vertex fits differ, the fits of the surface
+    interpolated onto one regular grid agree to the interpolation error."""
+    from deafem.measure.bend_twist import grid_samples
+
+    s, k, c = 5e-3, 40.0, 400.0
+    w = lambda X, Y: k * X * Y + c * X**4 / (4 * s**2)
+    uniform, t = np.linspace(-s, s, 41), np.linspace(-1, 1, 41)
+    graded = s * np.sign(t) * t**2  # crowded at X = 0
+    fits = {}
+    for name, xs in (("uniform", uniform), ("graded", graded)):
+        gx, gy = np.meshgrid(xs, uniform[::2], indexing="ij")
+        P = np.column_stack([gx.ravel(), gy.ravel()])
+        cur = np.column_stack([P, w(P[:, 0], P[:, 1])])
+        vert = fit_surface_curvature(P, cur, (0.0, 0.0))
+        G, g = grid_samples(P, cur, ((-s, s), (-s, s)), 81)
+        grid_fit = fit_surface_curvature(G, g, (0.0, 0.0))
+        fits[name] = (vert, grid_fit)
+    (vu, gu), (vg, gg) = fits["uniform"], fits["graded"]
+    # measured: vertex fits 179.6 / 168.3 1/m, grid fits 176.0 / 177.3 1/m
+    assert abs(vu.kappa_x - vg.kappa_x) > 0.05 * abs(vu.kappa_x)  # the vertices decide the vertex fit
+    assert abs(gu.kappa_x - gg.kappa_x) < 0.01 * abs(gu.kappa_x)
+    assert abs(gu.kappa_xy - gg.kappa_xy) < 1e-3 * k and abs(gu.kappa_xy - k) < 1e-2 * k
+    with pytest.raises(ValueError, match="outside"):
+        grid_samples(P, cur, ((-2 * s, s), (-s, s)), 9)

@@ -169,3 +169,24 @@ def test_bad_electrodes_are_config_errors_naming_them(electrodes, load_path, wor
         load_study(cfg(**keys))
     for w in words:
         assert w in str(exc.value)
+
+
+def test_grid_sampling_of_the_surface_fit_reaches_the_measures(tmp_path):
+    """``[measure] sampling = "grid"`` fits the surface interpolated onto a regular grid:
+    the same state's bend and twist, changed by the sampling alone; an unknown sampling is
+    a config error."""
+    field = {"to": "5 kV/mm", "steps": 1}
+    left = [{"name": "left", "x": ["1 mm", "9 mm"], "y": ["1 mm", "4 mm"]}]
+    base = cfg(field=field, electrodes=left)
+    v = rows_of(tmp_path, "v", base)[-1]
+    g = rows_of(tmp_path, "g", {**base, "measure": {"sampling": "grid", "grid_points": 41}})[-1]
+    assert g["tip_uz_m"] == v["tip_uz_m"]  # the same state
+    kx = float(v["kappa_x_per_m"]), float(g["kappa_x_per_m"])
+    kxy = float(v["kappa_xy_per_m"]), float(g["kappa_xy_per_m"])
+    assert kx[0] != kx[1] and kxy[0] != kxy[1]
+    # measured: kappa_x 0.2013 / 0.2004 1/m; the small twist -6.0e-4 / -4.4e-4 1/m (a change of
+    # 8e-4 of kappa_x); its sign is the state's
+    assert abs(kx[1] / kx[0] - 1) < 0.01
+    assert kxy[0] * kxy[1] > 0
+    with pytest.raises(ConfigError, match="sampling"):
+        load_study({**base, "measure": {"sampling": "area"}})
