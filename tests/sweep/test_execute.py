@@ -299,6 +299,10 @@ def test_ctrl_c_keeps_finished_points_and_says_how_to_resume(tmp_path):
             "--no-plots",
         ],
         start_new_session=True,
+        # a child inherits an ignored SIGINT (SIG_IGN survives exec): when an earlier test in the
+        # same worker left SIGINT ignored, the sweep never saw the signal and finished with 0;
+        # a user's Ctrl-C reaches a process with the default disposition
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
