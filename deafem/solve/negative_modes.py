@@ -224,10 +224,7 @@ def classify_negative_modes(
     verdict = StabilityVerdict(n, n, 0, None, count)
     if not n or not has_hybrid_regions(problem):
         return verdict
-    Kc = cross_check_tangent(problem, x, loads, tangent, ratio=ratio)
-    cs = PardisoSolver()
-    cs.factorize(Kc if problem.symmetric else sp.triu(Kc).tocsr())
-    m = trusted_negative_count(cs, _DisplacementOnly(problem)).negative
+    Kc, m = _cross_check_count(problem, x, loads, tangent, ratio)
     verdict.check_negative = m
     if m is not None and m >= n and not modes:
         return verdict
@@ -267,6 +264,14 @@ def classify_negative_modes(
     return verdict
 
 
+def _cross_check_count(problem, x, loads, tangent, ratio: float):
+    """(tangent, negative eigenvalues) of the displacement-formulation cross-check at ``x``."""
+    Kc = cross_check_tangent(problem, x, loads, tangent, ratio=ratio)
+    cs = PardisoSolver()
+    cs.factorize(Kc if problem.symmetric else sp.triu(Kc).tocsr())
+    return Kc, trusted_negative_count(cs, _DisplacementOnly(problem)).negative
+
+
 def state_stability(problem, x: np.ndarray, loads, *, ratio: float = CHECK_BULK_RATIO) -> dict:
     """The stability record of one state for a report: the negative eigenvalues of
     its tangent, classified (:func:`classify_negative_modes`), and the count of the
@@ -296,10 +301,7 @@ def state_stability(problem, x: np.ndarray, loads, *, ratio: float = CHECK_BULK_
     v = classify_negative_modes(problem, x, loads, tangent=tangent, ratio=ratio)
     check = v.check_negative
     if check is None and v.negative is not None and has_hybrid_regions(problem):
-        Kc = cross_check_tangent(problem, x, loads, tangent, ratio=ratio)
-        cs = PardisoSolver()
-        cs.factorize(Kc if problem.symmetric else sp.triu(Kc).tocsr())
-        check = trusted_negative_count(cs, _DisplacementOnly(problem)).negative
+        _, check = _cross_check_count(problem, x, loads, tangent, ratio)
     return {
         "negative": v.negative,
         "physical": v.physical,
