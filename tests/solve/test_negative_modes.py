@@ -172,18 +172,10 @@ def test_negative_eigenpairs_reach_values_far_below_zero():
     assert np.allclose(np.abs(vecs[:3, :]), np.eye(3), atol=1e-8)
 
 
-def test_state_stability_records_the_cross_check_also_for_a_stable_state():
-    """The report record of a state: classified counts, and the displacement
-    cross-check computed even where the hybrid tangent has no negative eigenvalue."""
-    _, problem, _ = column(P_EULER, formulation="hybrid")
-    solver = make_solver("pardiso")
-    x = np.zeros(problem.n)
-    records = {}
-    for lam in (0.5, 0.9, 1.05):
-        x = newton(problem, Loads(traction=lam), x, solver, options=NewtonOptions(rtol=1e-10)).x
-        records[lam] = negative_modes.state_stability(problem, x, Loads(traction=lam))
-    assert records[0.9] == {"negative": 0, "physical": 0, "spurious": 0, "displacement_check_negative": 0}
-    assert records[1.05] == {"negative": 1, "physical": 1, "spurious": 0, "displacement_check_negative": 1}
+def test_state_stability_counts_spurious_modes_apart():
+    """The report record of a state with spurious negative eigenvalues only: all counted
+    spurious, none physical, none in the displacement cross-check (the column's stable and
+    unstable records are in the two-mesh test below)."""
     block, loads = compressed_block("hybrid")
     xb = compressed_state(block, loads, 0.64)
     r = negative_modes.state_stability(block, xb, loads(0.64))
